@@ -1,32 +1,41 @@
-//! Opening a recorded run from its files alone (`docs/log-schema.md`): every file is checked
-//! against `manifest.json` (and `manifest.json` against `MANIFEST.b3`) before anything is read,
-//! then the particle tables are read with projection and predicate push-down:
+//! Opening a recorded run from its files alone (`docs/log-schema.md`): the files the analysis
+//! reads are checked against `manifest.json` (and `manifest.json` against `MANIFEST.b3`) before
+//! anything is read, then the particle tables are read once, with projection and predicate
+//! push-down:
 //!
-//! * **projection**: only the requested columns' chunks are fetched;
+//! * **check**: every listed file must exist with its listed size (a truncated or missing file
+//!   is refused); the files the analysis reads — `scene.toml` and every `particles/*.parquet` —
+//!   must also have their listed blake3. The MCAP logs and state files are never read by the
+//!   analysis and are only size-checked (`mush verify` hashes everything);
+//! * **footer**: each table's footer is fetched once, without the page index;
 //! * **row groups**: a row group whose `step` statistics (min, max) hold no wanted step is
-//!   skipped;
-//! * **pages**: inside a kept row group, the page index of `step` (per-page min and max, and
-//!   each page's first row) gives a row selection of the pages that may hold a wanted step; the
-//!   reader then fetches only the pages of every projected column that overlap those rows.
+//!   skipped, and a file with no kept row group costs only its footer;
+//! * **pages**: for a kept row group the page index is fetched — the column index of `step`
+//!   only, the offset index of the projected columns only — and gives a row selection of the
+//!   pages whose `step` min…max may hold a wanted step; the reader then fetches only those pages
+//!   of the projected columns.
 //!
 //! Particle ids are not pushed down: rows are ordered by step then particle, so a page (about
 //! 20 000 rows) holds one or more whole steps of every particle and a page filter on `id` would
 //! keep every page; besides, the metrics need every particle of a step as neighbour candidates.
 //!
-//! Every byte the Parquet reader fetches goes through [`CountingFile`], so the bytes read are
-//! measured, not estimated ([`ReadStats`]).
+//! Every byte the Parquet reader fetches from a table goes through [`CountingFile`] (counted
+//! below any buffering, so a read-ahead counts too): the bytes read are measured, not estimated
+//! ([`ReadStats`]).
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufReader, Read};
+use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use arrow_array::{Array, Float64Array, RecordBatch, UInt16Array, UInt32Array, UInt64Array};
-use parquet::arrow::arrow_reader::{ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection, RowSelector};
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection, RowSelector,
+};
 use parquet::arrow::ProjectionMask;
-use parquet::file::metadata::PageIndexPolicy;
+use parquet::file::metadata::{ColumnChunkMask, PageIndexPolicy, ParquetMetaData, ParquetMetaDataReader};
 use parquet::file::page_index::column_index::ColumnIndexMetaData;
 use parquet::file::reader::{ChunkReader, Length};
 use parquet::file::statistics::Statistics;
@@ -37,6 +46,10 @@ use crate::scene::{SceneError, SceneInfo};
 /// A failure to open or read a run; each message is one sentence naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
+    #[error("{path} is not a run directory: it does not exist; give the directory `mush run` wrote")]
+    NoRun { path: PathBuf },
+    #[error("{path} is not a run directory: it has no manifest.json; give the directory `mush run` wrote")]
+    NoManifest { path: PathBuf },
     #[error("{path}: cannot read it ({reason})")]
     Io { path: PathBuf, reason: String },
     #[error(
@@ -79,7 +92,17 @@ pub struct Manifest {
     pub files: Vec<ManifestFile>,
 }
 
-/// A run directory whose files all matched the manifest.
+/// What the manifest check read.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CheckStats {
+    /// Files whose size was checked (every listed file).
+    pub files_checked: u64,
+    /// Files hashed (the ones the analysis reads) and their bytes.
+    pub files_hashed: u64,
+    pub bytes_hashed: u64,
+}
+
+/// A run directory whose files matched the manifest.
 #[derive(Debug, Clone)]
 pub struct Run {
     pub dir: PathBuf,
@@ -87,6 +110,7 @@ pub struct Run {
     pub scene: SceneInfo,
     /// The particle tables, in segment order.
     pub particle_files: Vec<PathBuf>,
+    pub check: CheckStats,
 }
 
 /// blake3 (hex) and size of a file.
@@ -106,11 +130,26 @@ fn hash_file(path: &Path) -> Result<(u64, String), LoadError> {
     Ok((size, hasher.finalize().to_hex().to_string()))
 }
 
+/// Whether the analysis reads a listed file (and so checks its blake3, not only its size).
+fn analysis_reads(path: &str) -> bool {
+    path == "scene.toml" || (path.starts_with("particles/") && path.ends_with(".parquet"))
+}
+
 impl Run {
-    /// Opens `dir`: checks `manifest.json` against `MANIFEST.b3`, every listed file against the
-    /// manifest (size, then blake3), then parses the recorded scene.
+    /// Opens `dir`: checks `manifest.json` against `MANIFEST.b3`, the size of every listed file
+    /// and the blake3 of those the analysis reads, then parses the recorded scene.
     pub fn open(dir: &Path) -> Result<Run, LoadError> {
+        if !dir.is_dir() {
+            return Err(LoadError::NoRun {
+                path: dir.to_path_buf(),
+            });
+        }
         let manifest_path = dir.join("manifest.json");
+        if !manifest_path.is_file() {
+            return Err(LoadError::NoManifest {
+                path: dir.to_path_buf(),
+            });
+        }
         let bytes = std::fs::read(&manifest_path).map_err(|e| io(&manifest_path, e))?;
         let b3_path = dir.join("MANIFEST.b3");
         let b3 = std::fs::read_to_string(&b3_path).map_err(|e| io(&b3_path, e))?;
@@ -138,17 +177,19 @@ impl Run {
                 reason: format!("format is {:?}, expected \"mush-run-v1\"", manifest.format),
             });
         }
+        let mut check = CheckStats::default();
+        // Sizes first (cheap, catches truncation anywhere), then the hashes of what is read.
         for f in &manifest.files {
             let path = dir.join(&f.path);
-            let (size, blake3) = match hash_file(&path) {
-                Ok(v) => v,
+            let size = match std::fs::metadata(&path) {
+                Ok(m) => m.len(),
                 Err(_) if !path.exists() => {
                     return Err(LoadError::BadFile {
                         path,
                         reason: "the manifest lists it but it is missing".into(),
                     })
                 }
-                Err(e) => return Err(e),
+                Err(e) => return Err(io(&path, e)),
             };
             if size != f.size {
                 return Err(LoadError::BadFile {
@@ -156,12 +197,19 @@ impl Run {
                     reason: format!("its size is {size} bytes, the manifest lists {}", f.size),
                 });
             }
+            check.files_checked += 1;
+        }
+        for f in manifest.files.iter().filter(|f| analysis_reads(&f.path)) {
+            let path = dir.join(&f.path);
+            let (size, blake3) = hash_file(&path)?;
             if blake3 != f.blake3 {
                 return Err(LoadError::BadFile {
                     path,
                     reason: format!("its blake3 is {blake3}, the manifest lists {}", f.blake3),
                 });
             }
+            check.files_hashed += 1;
+            check.bytes_hashed += size;
         }
         let scene_entry = manifest.files.iter().find(|f| f.path == "scene.toml");
         if scene_entry.is_none() {
@@ -185,6 +233,7 @@ impl Run {
             manifest,
             scene,
             particle_files,
+            check,
         })
     }
 
@@ -202,16 +251,6 @@ impl Run {
             .filter(|f| f.path.starts_with("particles/"))
             .map(|f| f.size)
             .sum()
-    }
-
-    /// The column names of the particle table (from the first file's schema).
-    pub fn particle_columns(&self) -> Result<Vec<String>, LoadError> {
-        let Some(path) = self.particle_files.first() else {
-            return Ok(Vec::new());
-        };
-        let file = File::open(path).map_err(|e| io(path, e))?;
-        let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| table(path, e))?;
-        Ok(builder.schema().fields().iter().map(|f| f.name().clone()).collect())
     }
 }
 
@@ -248,29 +287,31 @@ impl Length for CountingFile {
     }
 }
 
-/// A reader that adds what it reads to a counter.
+/// A file handle that adds what it reads from the file to a counter; the Parquet reader's
+/// [`BufReader`] sits on top of it, so a read-ahead into the buffer is counted too.
 pub struct CountingRead {
-    inner: BufReader<File>,
+    file: File,
     bytes_read: Arc<AtomicU64>,
 }
 
 impl Read for CountingRead {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
+        let n = self.file.read(buf)?;
         self.bytes_read.fetch_add(n as u64, Ordering::Relaxed);
         Ok(n)
     }
 }
 
 impl ChunkReader for CountingFile {
-    type T = CountingRead;
+    type T = BufReader<CountingRead>;
 
     fn get_read(&self, start: u64) -> parquet::errors::Result<Self::T> {
-        let inner = self.file.as_ref().get_read(start)?;
-        Ok(CountingRead {
-            inner,
+        let mut file = self.file.try_clone()?;
+        file.seek(SeekFrom::Start(start))?;
+        Ok(BufReader::new(CountingRead {
+            file,
             bytes_read: Arc::clone(&self.bytes_read),
-        })
+        }))
     }
 
     fn get_bytes(&self, start: u64, length: usize) -> parquet::errors::Result<bytes::Bytes> {
@@ -299,10 +340,13 @@ pub struct Table {
 /// What a read fetched, measured.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ReadStats {
-    /// Bytes the Parquet reader fetched (footer, page index, selected pages).
+    /// Bytes the Parquet reader fetched: footers, page indexes and selected pages.
     pub bytes_read: u64,
+    /// Of those, the footers and page indexes.
+    pub metadata_bytes: u64,
     /// Total size of the particle tables.
     pub file_bytes: u64,
+    /// Files whose pages were read (the others cost only their footer).
     pub files_opened: u64,
     pub files_total: u64,
     pub row_groups_read: u64,
@@ -326,9 +370,15 @@ fn holds_any(wanted: &[u64], lo: u64, hi: u64) -> bool {
     k < wanted.len() && wanted[k] <= hi
 }
 
-/// Reads `columns` of the rows whose step is in `wanted` (sorted, deduplicated) from every
-/// particle table of `run`, with projection, row-group and page pruning.
-pub fn read_particles(run: &Run, columns: &[&str], wanted: &[u64]) -> Result<(Table, ReadStats), LoadError> {
+/// Reads the `required` columns and those of `optional` a table has, for the rows whose step
+/// is in `wanted` (sorted, deduplicated), from every particle table of `run`, in one pass with
+/// projection, row-group and page pruning. An optional column must be in every table or none.
+pub fn read_particles(
+    run: &Run,
+    required: &[&str],
+    optional: &[&str],
+    wanted: &[u64],
+) -> Result<(Table, ReadStats), LoadError> {
     let counter = Arc::new(AtomicU64::new(0));
     let mut out = Table::default();
     let mut stats = ReadStats {
@@ -337,16 +387,49 @@ pub fn read_particles(run: &Run, columns: &[&str], wanted: &[u64]) -> Result<(Ta
         ..ReadStats::default()
     };
     for path in &run.particle_files {
-        read_file(path, columns, wanted, &counter, &mut out, &mut stats)?;
+        read_file(path, required, optional, wanted, &counter, &mut out, &mut stats)?;
     }
     stats.bytes_read = counter.load(Ordering::Relaxed);
     stats.rows_kept = out.step.len() as u64;
     Ok((out, stats))
 }
 
+/// The footer of a table, without its page index.
+fn read_footer(file: &CountingFile) -> parquet::errors::Result<ParquetMetaData> {
+    ParquetMetaDataReader::new()
+        .with_page_index_policy(PageIndexPolicy::Skip)
+        .parse_and_finish(file)
+}
+
+/// The page index of the kept row groups: the column index of `step` and the offset index of
+/// the projected leaves.
+fn with_page_index(
+    file: &CountingFile,
+    metadata: ParquetMetaData,
+    row_groups: &[usize],
+    step_leaf: usize,
+    leaves: &[usize],
+) -> parquet::errors::Result<ParquetMetaData> {
+    let mut reader = ParquetMetaDataReader::new_with_metadata(metadata)
+        .with_column_index_policy(PageIndexPolicy::Optional)
+        .with_offset_index_policy(PageIndexPolicy::Optional)
+        .with_column_index_mask(ColumnChunkMask::row_groups_and_columns(
+            row_groups.iter().copied(),
+            [step_leaf],
+        ))
+        .with_offset_index_mask(ColumnChunkMask::row_groups_and_columns(
+            row_groups.iter().copied(),
+            leaves.iter().copied(),
+        ));
+    reader.read_page_indexes(file)?;
+    reader.finish()
+}
+
+#[allow(clippy::too_many_arguments)]
 fn read_file(
     path: &Path,
-    columns: &[&str],
+    required: &[&str],
+    optional: &[&str],
     wanted: &[u64],
     counter: &Arc<AtomicU64>,
     out: &mut Table,
@@ -355,34 +438,48 @@ fn read_file(
     let bad = |e: &dyn std::fmt::Display| table(path, e);
     let before = counter.load(Ordering::Relaxed);
     let file = CountingFile::open(path, Arc::clone(counter)).map_err(|e| io(path, e))?;
-    let options = ArrowReaderOptions::new().with_page_index_policy(PageIndexPolicy::Optional);
-    let builder = ParquetRecordBatchReaderBuilder::try_new_with_options(file, options).map_err(|e| bad(&e))?;
-    let metadata = Arc::clone(builder.metadata());
-    let schema = builder.parquet_schema();
+    let metadata = read_footer(&file).map_err(|e| bad(&e))?;
+    let schema = metadata.file_metadata().schema_descr();
     let leaf = |name: &str| (0..schema.num_columns()).find(|&k| schema.column(k).name() == name);
-    let step_col = leaf("step").ok_or_else(|| bad(&"it has no `step` column"))?;
-    let mut leaves = vec![step_col, leaf("time").ok_or_else(|| bad(&"it has no `time` column"))?];
-    for name in columns {
-        let k = leaf(name).ok_or_else(|| bad(&format!("it has no column `{name}`")))?;
-        leaves.push(k);
+    let step_leaf = leaf("step").ok_or_else(|| bad(&"it has no `step` column"))?;
+    let mut names = vec!["step", "time"];
+    names.extend(required);
+    let mut leaves = Vec::new();
+    for name in &names {
+        leaves.push(leaf(name).ok_or_else(|| bad(&format!("it has no column `{name}`")))?);
     }
+    let mut columns: Vec<String> = required.iter().map(|c| c.to_string()).collect();
+    for name in optional {
+        if let Some(k) = leaf(name) {
+            leaves.push(k);
+            columns.push(name.to_string());
+        }
+    }
+    leaves.sort_unstable();
+    leaves.dedup();
     let row_groups_total = metadata.num_row_groups();
     stats.row_groups_total += row_groups_total as u64;
-    let mut keep = Vec::new();
+    let keep: Vec<usize> = (0..row_groups_total)
+        .filter(
+            |&rg| match step_range(metadata.row_group(rg).column(step_leaf).statistics()) {
+                Some((lo, hi)) => holds_any(wanted, lo, hi),
+                None => true,
+            },
+        )
+        .collect();
+    if keep.is_empty() {
+        // Only the footer was read.
+        stats.metadata_bytes += counter.load(Ordering::Relaxed) - before;
+        return Ok(());
+    }
+    let metadata = with_page_index(&file, metadata, &keep, step_leaf, &leaves).map_err(|e| bad(&e))?;
+    stats.metadata_bytes += counter.load(Ordering::Relaxed) - before;
     let mut selectors = Vec::new();
-    for rg in 0..row_groups_total {
-        let group = metadata.row_group(rg);
-        let rows = group.num_rows() as usize;
-        let range = step_range(group.column(step_col).statistics());
-        if let Some((lo, hi)) = range {
-            if !holds_any(wanted, lo, hi) {
-                continue;
-            }
-        }
-        keep.push(rg);
+    for &rg in &keep {
+        let rows = metadata.row_group(rg).num_rows() as usize;
         // Page pruning on `step`: select the rows of the pages that may hold a wanted step.
         let page_index = metadata.page_index_for_row_group(rg);
-        let pages = match (page_index.column_index(step_col), page_index.offset_index(step_col)) {
+        let pages = match (page_index.column_index(step_leaf), page_index.offset_index(step_leaf)) {
             (Some(ColumnIndexMetaData::INT64(index)), Some(offsets)) => {
                 let locations = offsets.page_locations();
                 let mut ranges = Vec::with_capacity(locations.len());
@@ -417,14 +514,12 @@ fn read_file(
             }
         }
     }
-    if keep.is_empty() {
-        // Only the footer was read.
-        let _ = before;
-        return Ok(());
-    }
     stats.files_opened += 1;
     stats.row_groups_read += keep.len() as u64;
-    let mask = ProjectionMask::leaves(schema, leaves);
+    let options = ArrowReaderOptions::new().with_page_index_policy(PageIndexPolicy::Skip);
+    let arrow_metadata = ArrowReaderMetadata::try_new(Arc::new(metadata), options).map_err(|e| bad(&e))?;
+    let builder = ParquetRecordBatchReaderBuilder::new_with_metadata(file, arrow_metadata);
+    let mask = ProjectionMask::leaves(builder.parquet_schema(), leaves);
     let reader = builder
         .with_projection(mask)
         .with_row_groups(keep)
@@ -432,9 +527,10 @@ fn read_file(
         .with_batch_size(65_536)
         .build()
         .map_err(|e| bad(&e))?;
+    let names: Vec<&str> = columns.iter().map(String::as_str).collect();
     for batch in reader {
         let batch = batch.map_err(|e| bad(&e))?;
-        append_batch(&batch, columns, wanted, out).map_err(|e| bad(&e))?;
+        append_batch(&batch, &names, wanted, out).map_err(|e| bad(&e))?;
     }
     Ok(())
 }
@@ -485,6 +581,20 @@ fn append_batch(batch: &RecordBatch, columns: &[&str], wanted: &[u64], out: &mut
     Ok(())
 }
 
+impl ColumnData {
+    pub fn len(&self) -> usize {
+        match self {
+            ColumnData::U16(v) => v.len(),
+            ColumnData::U32(v) => v.len(),
+            ColumnData::F64(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 impl Table {
     pub fn f64(&self, name: &str) -> Option<&[f64]> {
         match self.columns.get(name)? {
@@ -510,27 +620,23 @@ pub struct Frame {
     pub fluid_velocity: Option<Vec<[f64; 3]>>,
 }
 
-/// The columns [`read_frames`] reads (plus `phi`, `uf_*` when the table has them).
+/// The columns [`read_frames`] reads, and those it reads when the table has them (the engine's
+/// Φ and melt velocity at the particle, recorded in grid-coupled runs).
 pub const FRAME_COLUMNS: [&str; 9] = ["id", "species", "radius", "x", "y", "z", "vx", "vy", "vz"];
+pub const OPTIONAL_FRAME_COLUMNS: [&str; 4] = ["phi", "uf_x", "uf_y", "uf_z"];
 
-/// Reads the frames of the `wanted` steps (sorted), in step order.
+/// Reads the frames of the `wanted` steps (sorted), in step order, in one pass over the tables.
 pub fn read_frames(run: &Run, wanted: &[u64]) -> Result<(Vec<Frame>, ReadStats), LoadError> {
-    let available = run.particle_columns()?;
-    let has = |name: &str| available.iter().any(|c| c == name);
-    let mut columns: Vec<&str> = FRAME_COLUMNS.to_vec();
-    let with_phi = has("phi");
-    let with_uf = has("uf_x") && has("uf_y") && has("uf_z");
-    if with_phi {
-        columns.push("phi");
-    }
-    if with_uf {
-        columns.extend(["uf_x", "uf_y", "uf_z"]);
-    }
-    let (table, stats) = read_particles(run, &columns, wanted)?;
+    let (table, stats) = read_particles(run, &FRAME_COLUMNS, &OPTIONAL_FRAME_COLUMNS, wanted)?;
+    Ok((frames_of(run, &table)?, stats))
+}
+
+/// Cuts a table read with at least [`FRAME_COLUMNS`] into frames.
+pub fn frames_of(run: &Run, table: &Table) -> Result<Vec<Frame>, LoadError> {
     let path = run.dir.join("particles");
     let bad = |what: &str| LoadError::BadTable {
         path: path.clone(),
-        reason: format!("column `{what}` has an unexpected type"),
+        reason: format!("column `{what}` has an unexpected type or is missing"),
     };
     let f = |name: &str| table.f64(name).ok_or_else(|| bad(name));
     let ids = match table.columns.get("id") {
@@ -542,8 +648,9 @@ pub fn read_frames(run: &Run, wanted: &[u64]) -> Result<(Vec<Frame>, ReadStats),
         _ => return Err(bad("species")),
     };
     let (radius, x, y, z, vx, vy, vz) = (f("radius")?, f("x")?, f("y")?, f("z")?, f("vx")?, f("vy")?, f("vz")?);
-    let phi = if with_phi { Some(f("phi")?) } else { None };
-    let uf = if with_uf {
+    let has = |name: &str| table.columns.get(name).is_some_and(|c| c.len() == table.step.len());
+    let phi = if has("phi") { Some(f("phi")?) } else { None };
+    let uf = if has("uf_x") && has("uf_y") && has("uf_z") {
         Some((f("uf_x")?, f("uf_y")?, f("uf_z")?))
     } else {
         None
@@ -571,7 +678,7 @@ pub fn read_frames(run: &Run, wanted: &[u64]) -> Result<(Vec<Frame>, ReadStats),
         start = end;
     }
     frames.sort_by_key(|f| f.step);
-    Ok((frames, stats))
+    Ok(frames)
 }
 
 #[cfg(test)]

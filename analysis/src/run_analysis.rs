@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::groups::{GroupError, GroupSpec};
-use crate::load::{read_frames, Frame, LoadError, ReadStats, Run};
+use crate::load::{read_frames, CheckStats, Frame, LoadError, ReadStats, Run};
 use crate::metrics::{group_step, particle_metrics, rows, MetricParams, Row};
 use crate::run_figures;
 
@@ -54,10 +54,14 @@ pub struct Analysis {
     pub files: Vec<String>,
 }
 
-/// [`ReadStats`] as JSON.
+/// [`ReadStats`] and the manifest check as JSON.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ReadSummary {
+    /// Bytes the Parquet reader fetched from the particle tables (footers, page indexes, pages).
     pub bytes_read: u64,
+    /// Of those, footers and page indexes.
+    pub metadata_bytes: u64,
+    /// Total size of the particle tables.
     pub file_bytes: u64,
     pub fraction: f64,
     pub files_opened: u64,
@@ -66,21 +70,28 @@ pub struct ReadSummary {
     pub row_groups_total: u64,
     pub rows_decoded: u64,
     pub rows_kept: u64,
+    /// The manifest check: files whose size was checked, files hashed (blake3) and their bytes.
+    pub files_checked: u64,
+    pub files_hashed: u64,
+    pub bytes_hashed: u64,
 }
 
 impl ReadSummary {
-    fn add(a: ReadStats, b: ReadStats) -> ReadSummary {
-        let bytes_read = a.bytes_read + b.bytes_read;
+    fn new(read: ReadStats, check: CheckStats) -> ReadSummary {
         ReadSummary {
-            bytes_read,
-            file_bytes: b.file_bytes,
-            fraction: bytes_read as f64 / b.file_bytes.max(1) as f64,
-            files_opened: a.files_opened + b.files_opened,
-            files_total: b.files_total,
-            row_groups_read: a.row_groups_read + b.row_groups_read,
-            row_groups_total: b.row_groups_total,
-            rows_decoded: a.rows_decoded + b.rows_decoded,
-            rows_kept: a.rows_kept + b.rows_kept,
+            bytes_read: read.bytes_read,
+            metadata_bytes: read.metadata_bytes,
+            file_bytes: read.file_bytes,
+            fraction: read.bytes_read as f64 / read.file_bytes.max(1) as f64,
+            files_opened: read.files_opened,
+            files_total: read.files_total,
+            row_groups_read: read.row_groups_read,
+            row_groups_total: read.row_groups_total,
+            rows_decoded: read.rows_decoded,
+            rows_kept: read.rows_kept,
+            files_checked: check.files_checked,
+            files_hashed: check.files_hashed,
+            bytes_hashed: check.bytes_hashed,
         }
     }
 }
@@ -108,9 +119,13 @@ fn spread(n: usize, count: usize) -> Vec<usize> {
     picks
 }
 
-/// Runs the analysis of `run_dir` into `out_dir` (created).
+/// Runs the analysis of `run_dir` into `out_dir`. Every check is made and every result
+/// computed before anything is written; the files are written into a sibling temporary directory
+/// that is renamed to `out_dir` when complete, so a failed analysis leaves no output behind.
+/// `out_dir` may already hold an earlier analysis (it is replaced) but nothing else.
 pub fn analyze(run_dir: &Path, out_dir: &Path, options: &AnalyzeOptions) -> Result<Analysis, AnalyzeError> {
     let run = Run::open(run_dir)?;
+    check_out_dir(out_dir)?;
     let recorded = run.recorded_steps();
     let every = run.manifest.output_every;
     let last = *recorded.last().unwrap_or(&0);
@@ -124,27 +139,32 @@ pub fn analyze(run_dir: &Path, out_dir: &Path, options: &AnalyzeOptions) -> Resu
     if steps.is_empty() {
         return Err(AnalyzeError::NoSteps { from, to });
     }
-    // Choose the group on its own step (one more small read), or on the first analysed step.
-    let mut select_stats = ReadStats::default();
-    let group_ids = match options.group.step() {
-        Some(step) => {
-            if recorded.binary_search(&step).is_err() {
-                return Err(AnalyzeError::NotRecorded { step, every, last });
-            }
-            let (frames, stats) = read_frames(&run, &[step])?;
-            select_stats = stats;
-            let frame = frames.first().ok_or(AnalyzeError::NotRecorded { step, every, last })?;
-            options.group.select(frame)?
-        }
-        None => Vec::new(),
-    };
-    let (frames, stats) = read_frames(&run, &steps)?;
-    let group_ids = if group_ids.is_empty() {
-        let first = frames.first().ok_or(AnalyzeError::NoSteps { from, to })?;
-        options.group.select(first)?
-    } else {
-        group_ids
-    };
+    // One pass over the tables: the analysed steps and the step that chooses the group.
+    let select_step = options.group.step().unwrap_or(steps[0]);
+    if recorded.binary_search(&select_step).is_err() {
+        return Err(AnalyzeError::NotRecorded {
+            step: select_step,
+            every,
+            last,
+        });
+    }
+    let mut wanted = steps.clone();
+    if let Err(k) = wanted.binary_search(&select_step) {
+        wanted.insert(k, select_step);
+    }
+    let (mut frames, stats) = read_frames(&run, &wanted)?;
+    let select_frame = frames
+        .iter()
+        .position(|f| f.step == select_step)
+        .ok_or(AnalyzeError::NotRecorded {
+            step: select_step,
+            every,
+            last,
+        })?;
+    let group_ids = options.group.select(&frames[select_frame])?;
+    if steps.binary_search(&select_step).is_err() {
+        frames.remove(select_frame);
+    }
     let scene = &run.scene;
     let params = &options.params;
     let group_steps: Vec<_> = frames
@@ -153,23 +173,19 @@ pub fn analyze(run_dir: &Path, out_dir: &Path, options: &AnalyzeOptions) -> Resu
         .collect();
     let rows = rows(&group_steps, scene, params);
 
-    std::fs::create_dir_all(out_dir)
-        .map_err(|e| AnalyzeError::Write(format!("{}: cannot create it ({e})", out_dir.display())))?;
-    let write = |name: &str, text: &str| -> Result<String, AnalyzeError> {
-        let path = out_dir.join(name);
-        std::fs::write(&path, text)
-            .map_err(|e| AnalyzeError::Write(format!("{}: cannot write it ({e})", path.display())))?;
-        Ok(name.to_string())
-    };
-    let mut files = Vec::new();
-    crate::table::write_table(&out_dir.join("group.parquet"), &rows).map_err(AnalyzeError::Write)?;
-    files.push("group.parquet".to_string());
+    // Every output in memory first, then written.
+    let mut outputs: Vec<(String, Vec<u8>)> = Vec::new();
+    let table = crate::table::table_bytes(&rows).map_err(AnalyzeError::Write)?;
+    outputs.push(("group.parquet".into(), table));
     let title = format!("{} — group of {}", scene.name, group_ids.len());
-    files.push(write(
-        "time_series.svg",
-        &run_figures::time_series(&rows, params.phimax, &title),
-    )?);
-    files.push(write("trajectory.svg", &run_figures::trajectory(&rows).to_svg())?);
+    outputs.push((
+        "time_series.svg".into(),
+        run_figures::time_series(&rows, params.phimax, &title).into_bytes(),
+    ));
+    outputs.push((
+        "trajectory.svg".into(),
+        run_figures::trajectory(&rows).to_svg().into_bytes(),
+    ));
     let mut snapshot_steps = Vec::new();
     let domain = (scene.domain_lo, scene.domain_hi);
     for k in spread(frames.len(), options.snapshots) {
@@ -189,7 +205,10 @@ pub fn analyze(run_dir: &Path, out_dir: &Path, options: &AnalyzeOptions) -> Resu
             domain,
             two_d,
         );
-        files.push(write(&format!("snapshot_vp_{:08}.svg", frame.step), &chart.to_svg())?);
+        outputs.push((
+            format!("snapshot_vp_{:08}.svg", frame.step),
+            chart.to_svg().into_bytes(),
+        ));
         let chart = run_figures::snapshot(
             &format!("Φ at every particle, {when}"),
             &frame.position,
@@ -199,20 +218,76 @@ pub fn analyze(run_dir: &Path, out_dir: &Path, options: &AnalyzeOptions) -> Resu
             domain,
             two_d,
         );
-        files.push(write(&format!("snapshot_phi_{:08}.svg", frame.step), &chart.to_svg())?);
+        outputs.push((
+            format!("snapshot_phi_{:08}.svg", frame.step),
+            chart.to_svg().into_bytes(),
+        ));
         snapshot_steps.push(frame.step);
     }
     let analysis = Analysis {
         group_ids,
         steps: frames.iter().map(|f| f.step).collect(),
         rows,
-        read: ReadSummary::add(select_stats, stats),
+        read: ReadSummary::new(stats, run.check),
         snapshot_steps,
-        files,
+        files: outputs.iter().map(|(name, _)| name.clone()).collect(),
     };
     let json = serde_json::to_string_pretty(&analysis).map_err(|e| AnalyzeError::Write(e.to_string()))?;
-    write("analysis.json", &(json + "\n"))?;
+    outputs.push(("analysis.json".into(), (json + "\n").into_bytes()));
+    write_all(out_dir, &outputs)?;
     Ok(analysis)
+}
+
+/// An output directory is usable when it does not exist, is empty, or holds an earlier analysis
+/// (its `analysis.json`); anything else is refused so that no one's files are replaced.
+fn check_out_dir(out_dir: &Path) -> Result<(), AnalyzeError> {
+    if !out_dir.exists() {
+        return Ok(());
+    }
+    let refuse = || {
+        AnalyzeError::Write(format!(
+            "{} exists and is not an earlier analysis (no analysis.json in it); give another --out",
+            out_dir.display()
+        ))
+    };
+    if !out_dir.is_dir() {
+        return Err(refuse());
+    }
+    let empty = std::fs::read_dir(out_dir)
+        .map(|mut d| d.next().is_none())
+        .unwrap_or(false);
+    if empty || out_dir.join("analysis.json").is_file() {
+        Ok(())
+    } else {
+        Err(refuse())
+    }
+}
+
+/// Writes `outputs` into a temporary sibling of `out_dir`, then puts it in `out_dir`'s place.
+fn write_all(out_dir: &Path, outputs: &[(String, Vec<u8>)]) -> Result<(), AnalyzeError> {
+    let name = out_dir
+        .file_name()
+        .map_or("analysis".into(), |n| n.to_string_lossy().into_owned());
+    let temp = out_dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let fail = |path: &Path, what: &str, e: std::io::Error| {
+        AnalyzeError::Write(format!("{}: cannot {what} it ({e})", path.display()))
+    };
+    let _ = std::fs::remove_dir_all(&temp);
+    let result = (|| {
+        std::fs::create_dir_all(&temp).map_err(|e| fail(&temp, "create", e))?;
+        for (file, bytes) in outputs {
+            let path = temp.join(file);
+            std::fs::write(&path, bytes).map_err(|e| fail(&path, "write", e))?;
+        }
+        if out_dir.exists() {
+            std::fs::remove_dir_all(out_dir).map_err(|e| fail(out_dir, "replace", e))?;
+        }
+        std::fs::rename(&temp, out_dir).map_err(|e| fail(out_dir, "create", e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&temp);
+    }
+    result
 }
 
 /// The default output directory of a run's analysis: `<RUN>-analysis` beside the run (the run

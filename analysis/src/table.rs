@@ -2,7 +2,6 @@
 //! Written uncompressed-metadata-stable (fixed writer properties, no timestamps), so the same
 //! analysis gives the same bytes.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
@@ -52,10 +51,10 @@ fn float_values(row: &Row) -> [f64; 15] {
     ]
 }
 
-/// Writes `rows` to `path`; a NaN becomes a null, `dominant` is null where the theory does not
-/// apply.
-pub fn write_table(path: &Path, rows: &[Row]) -> Result<(), String> {
-    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot write the analysis table ({e})", path.display());
+/// The Parquet bytes of the analysis table of `rows`; a NaN becomes a null, `dominant` is null
+/// where the theory does not apply.
+pub fn table_bytes(rows: &[Row]) -> Result<Vec<u8>, String> {
+    let fail = |e: &dyn std::fmt::Display| format!("cannot encode the analysis table ({e})");
     let unit = |u: &str| std::collections::HashMap::from([("unit".to_string(), u.to_string())]);
     let mut fields = vec![Field::new("step", DataType::UInt64, false)];
     for (name, u) in FLOAT_COLUMNS {
@@ -83,9 +82,7 @@ pub fn write_table(path: &Path, rows: &[Row]) -> Result<(), String> {
     let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).map_err(|e| fail(&e))?))
         .build();
-    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
-    let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| fail(&e))?;
+    let mut writer = ArrowWriter::try_new(Vec::new(), schema, Some(props)).map_err(|e| fail(&e))?;
     writer.write(&batch).map_err(|e| fail(&e))?;
-    writer.close().map_err(|e| fail(&e))?;
-    Ok(())
+    writer.into_inner().map_err(|e| fail(&e))
 }

@@ -109,10 +109,18 @@ pub fn main(args: Args) -> CliResult {
         a.steps.last().unwrap_or(&0)
     );
     println!(
-        "read {} of {} bytes of particle tables ({:.2} %), {} of {} row groups, {} rows decoded, {} kept, in {:.3} s",
+        "checked {} files against the manifest (sizes), hashed the {} it reads ({} bytes, blake3)",
+        r.files_checked, r.files_hashed, r.bytes_hashed
+    );
+    println!(
+        "read {} of {} bytes of particle tables ({:.2} %; footers and page indexes {} bytes), \
+         {} of {} files, {} of {} row groups, {} rows decoded, {} kept; {:.3} s in all",
         r.bytes_read,
         r.file_bytes,
         100.0 * r.fraction,
+        r.metadata_bytes,
+        r.files_opened,
+        r.files_total,
         r.row_groups_read,
         r.row_groups_total,
         r.rows_decoded,
