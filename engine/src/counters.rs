@@ -12,6 +12,8 @@ pub struct StageTimes {
     pub drag: Duration,
     /// Film search, forces and (implicit schemes) the solve.
     pub lubrication: Duration,
+    /// Fluid steps on the grid and sampling the melt at the particles.
+    pub fluid: Duration,
     pub integrate: Duration,
     pub steps: u64,
     pub neighbor_rebuilds: u64,
@@ -19,7 +21,14 @@ pub struct StageTimes {
 
 impl StageTimes {
     pub fn total(&self) -> Duration {
-        self.neighbors + self.contact + self.body_forces + self.buoyancy + self.drag + self.lubrication + self.integrate
+        self.neighbors
+            + self.contact
+            + self.body_forces
+            + self.fluid
+            + self.buoyancy
+            + self.drag
+            + self.lubrication
+            + self.integrate
     }
 
     /// (stage name, seconds, share of the step) for each stage.
@@ -29,6 +38,7 @@ impl StageTimes {
             ("neighbors", self.neighbors),
             ("contact", self.contact),
             ("body forces", self.body_forces),
+            ("fluid", self.fluid),
             ("buoyancy", self.buoyancy),
             ("lubrication", self.lubrication),
             ("drag", self.drag),

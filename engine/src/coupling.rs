@@ -20,7 +20,7 @@
 use rayon::prelude::*;
 
 use crate::fluid::grid::Grid;
-use crate::fluid::solve::Interphase;
+use crate::fluid::solve::{FluidState, Interphase, Solids};
 use crate::state::Vec3;
 
 /// How particle quantities are spread over cells.
@@ -236,35 +236,61 @@ pub fn sample_at_particles(
 /// The drag reaction on the melt: particle k feels c_k (u_f@k − v_k), with
 /// c_k = V_p β/(1−ε_f) its drag coefficient (kg/s); the melt in cell c feels
 /// −Σ_k w_kc c_k (u_c − v_k)/V_cell, i.e. K_c = Σ w c_k / V_cell and
-/// K v_s = Σ w c_k v_k / V_cell.
+/// K v_s = Σ w c_k v_k / V_cell. With the same weights, the particles'
+/// volume flux ε_s v_s = Σ w V_p v_k / V_cell for the melt's continuity and
+/// their mass Σ w m_k / V_cell for its pressure response.
 pub fn deposit_drag(
     grid: &Grid,
     kernel: Kernel,
     position: &[Vec3],
+    radius: &[f64],
+    mass: &[f64],
     coefficient: &[f64],
     velocity: &[Vec3],
 ) -> Interphase {
     let mut out = Interphase::none(grid);
+    let n = grid.cell_count();
+    let mut solids = Solids {
+        flux: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+        mass: vec![0.0; n],
+    };
     let inv_volume = 1.0 / grid.cell_volume();
-    for ((x, c), v) in position.iter().zip(coefficient).zip(velocity) {
-        for_each_weight(grid, kernel, x, |cell, w| {
-            let k = w * c * inv_volume;
-            out.coefficient[cell] += k;
+    for k in 0..position.len() {
+        let (c, v) = (coefficient[k], velocity[k]);
+        let volume = particle_volume(radius[k]) * inv_volume;
+        for_each_weight(grid, kernel, &position[k], |cell, w| {
+            let drag = w * c * inv_volume;
+            out.coefficient[cell] += drag;
+            solids.mass[cell] += w * mass[k] * inv_volume;
             for a in 0..grid.dimension {
-                out.source[a][cell] += k * v[a];
+                out.source[a][cell] += drag * v[a];
+                solids.flux[a][cell] += w * volume * v[a];
             }
         });
     }
+    out.solids = Some(solids);
     out
 }
 
-/// The melt of a coupled run between fluid steps: its plan, its fields, and
-/// the cell-centred fields the particles sample, refreshed after each fluid
-/// step (the DEM sub-steps see these frozen fields).
+/// The melt at rest around the particles' initial positions: ε_f from their
+/// deposited volume, u = 0 (inlet faces at their speed), p′ = 0.
+pub fn initial_fluid_state(plan: &crate::fluid::FluidPlan, position: &[Vec3], radius: &[f64]) -> FluidState {
+    let grid = &plan.solver.grid;
+    let deposited = deposit_solid_fraction(grid, plan.kernel, position, radius, plan.packing_limit);
+    let mut state = FluidState::at_rest(grid, 1.0);
+    state.fluid_fraction = deposited.fluid_fraction();
+    state
+}
+
+/// The grid side of a coupled run: its plan, the last fluid step's report,
+/// and the cell-centred fields the particles sample, refreshed after each
+/// fluid step (the DEM sub-steps see these frozen fields). The melt's own
+/// fields are part of the simulation state (`State::fluid`); everything here
+/// is derived from them, so a run restored from a checkpoint continues with
+/// the same bits.
 #[derive(Debug, Clone)]
 pub struct FluidCoupling {
     pub plan: crate::fluid::FluidPlan,
-    pub state: crate::fluid::FluidState,
     /// Cells clipped at the packing limit in the last deposition.
     pub clipped_cells: usize,
     pub last_report: crate::fluid::FluidStepReport,
@@ -275,36 +301,29 @@ pub struct FluidCoupling {
 }
 
 impl FluidCoupling {
-    /// The melt at rest around the particles' initial positions.
-    pub fn new(plan: crate::fluid::FluidPlan, gravity: Vec3, position: &[Vec3], radius: &[f64]) -> FluidCoupling {
-        let grid = &plan.solver.grid;
-        let deposited = deposit_solid_fraction(grid, plan.kernel, position, radius, plan.packing_limit);
-        let mut state = crate::fluid::FluidState::at_rest(grid, 1.0);
-        state.fluid_fraction = deposited.fluid_fraction();
+    /// The coupling of `plan` to the melt `fluid`.
+    pub fn new(plan: crate::fluid::FluidPlan, gravity: Vec3, fluid: &FluidState) -> FluidCoupling {
         let hydrostatic_gradient = plan.solver.properties.density * gravity;
-        let mut out = FluidCoupling {
-            cell_velocity: plan.solver.cell_velocity(&state.velocity),
-            cell_gradient: plan.solver.cell_pressure_gradient(&state.pressure),
+        FluidCoupling {
+            cell_velocity: plan.solver.cell_velocity(&fluid.velocity),
+            cell_gradient: plan.solver.cell_pressure_gradient(&fluid.pressure),
             plan,
-            state,
-            clipped_cells: deposited.clipped_cells,
+            clipped_cells: 0,
             last_report: Default::default(),
             hydrostatic_gradient,
-        };
-        out.refresh();
-        out
+        }
     }
 
-    fn refresh(&mut self) {
-        self.cell_velocity = self.plan.solver.cell_velocity(&self.state.velocity);
-        self.cell_gradient = self.plan.solver.cell_pressure_gradient(&self.state.pressure);
+    /// True when the melt advances before DEM step `step`.
+    pub fn is_fluid_step(&self, step: u64) -> bool {
+        step % self.plan.every == 0
     }
 
     /// u_f, ε_f and ∇p at every particle, from the frozen fields.
-    pub fn sample(&self, position: &[Vec3]) -> Vec<FluidAtParticle> {
+    pub fn sample(&self, fluid: &FluidState, position: &[Vec3]) -> Vec<FluidAtParticle> {
         let fields = CellFields {
             velocity: &self.cell_velocity,
-            fluid_fraction: &self.state.fluid_fraction,
+            fluid_fraction: &fluid.fluid_fraction,
             pressure_gradient: &self.cell_gradient,
             hydrostatic_gradient: self.hydrostatic_gradient,
         };
@@ -316,8 +335,10 @@ impl FluidCoupling {
     /// c_k and velocities v_k, lagged), solve, refresh the sampled fields.
     pub fn advance(
         &mut self,
+        fluid: &mut FluidState,
         position: &[Vec3],
         radius: &[f64],
+        mass: &[f64],
         velocity: &[Vec3],
         drag_coefficient: &[f64],
     ) -> Result<crate::fluid::FluidStepReport, crate::fluid::FluidError> {
@@ -326,10 +347,11 @@ impl FluidCoupling {
         let deposited = deposit_solid_fraction(grid, plan.kernel, position, radius, plan.packing_limit);
         self.clipped_cells = deposited.clipped_cells;
         let fraction = deposited.fluid_fraction();
-        let interphase = deposit_drag(grid, plan.kernel, position, drag_coefficient, velocity);
-        let report = plan.solver.step(&mut self.state, &fraction, &interphase, plan.dt)?;
+        let interphase = deposit_drag(grid, plan.kernel, position, radius, mass, drag_coefficient, velocity);
+        let report = plan.solver.step(fluid, &fraction, &interphase, plan.dt)?;
         self.last_report = report;
-        self.refresh();
+        self.cell_velocity = plan.solver.cell_velocity(&fluid.velocity);
+        self.cell_gradient = plan.solver.cell_pressure_gradient(&fluid.pressure);
         Ok(report)
     }
 }
@@ -477,7 +499,8 @@ mod tests {
                 .collect()
         });
         let kernel = Kernel::Smooth { width: 0.007 };
-        let reaction = deposit_drag(&grid, kernel, &x, &c, &v);
+        let m: Vec<f64> = r.iter().map(|r| 3300.0 * particle_volume(*r)).collect();
+        let reaction = deposit_drag(&grid, kernel, &x, &r, &m, &c, &v);
         for a in 0..3 {
             let on_melt: f64 = (0..grid.cell_count())
                 .map(|k| grid.cell_volume() * (reaction.coefficient[k] * u[a][k] - reaction.source[a][k]))

@@ -90,7 +90,7 @@ pub fn replay(dir: &Path, options: &ReplayOptions, progress: Progress) -> Result
     }
     let mut sim = Simulation::from_state(&scene, state)?;
     while sim.state().step < to {
-        sim.step();
+        sim.try_step()?;
         let step = sim.state().step;
         let hash = sim.state().hash();
         report.end = step;

@@ -295,7 +295,7 @@ impl Driver {
     fn run(mut self, progress: Progress) -> Result<RunReport, RunError> {
         let every_checkpoint = self.scene.output.checkpoint_every;
         while self.sim.state().step < self.target {
-            self.sim.step();
+            self.sim.try_step()?;
             let state = self.sim.state();
             let hash = state.hash();
             self.chain = self.chain.chain(&hash);

@@ -23,6 +23,12 @@ pub enum SimError {
     InitialState { path: String, message: String },
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
+    /// The melt's solve failed during a step.
+    #[error("at step {step}: {source}")]
+    Fluid {
+        step: u64,
+        source: crate::fluid::FluidError,
+    },
 }
 
 /// Energies of the particles (J).
@@ -63,6 +69,8 @@ pub struct Simulation {
     pub(crate) times: StageTimes,
     /// Buoyancy, drag and lubrication: only what the scene models.
     pub(crate) melt: crate::melt::Melt,
+    /// The melt on a grid, two-way coupled; `None` without `[fluid.grid]`.
+    pub(crate) coupling: Option<crate::coupling::FluidCoupling>,
     /// Preparation-only viscous damping (1/s); zero in a run.
     pub(crate) damping_rate: f64,
 }
@@ -81,6 +89,7 @@ impl Simulation {
                     time: 0.0,
                     particles,
                     contacts: ContactHistory::empty(n),
+                    fluid: None,
                 };
                 check_placement(scene, &placed)?;
                 match &scene.initial.prepare {
@@ -94,7 +103,7 @@ impl Simulation {
 
     /// Build a simulation that continues from `state` (a checkpoint or a
     /// prepared bed) under `scene`.
-    pub fn from_state(scene: &Scene, state: State) -> Result<Simulation, SimError> {
+    pub fn from_state(scene: &Scene, mut state: State) -> Result<Simulation, SimError> {
         if let Some(k) = state
             .particles
             .species
@@ -107,7 +116,7 @@ impl Simulation {
             )));
         }
         let (params, derived) = Params::new(scene, &state.particles).map_err(SimError::Scene)?;
-        crate::fluid::refuse_uncoupled(scene, derived.dt, derived.max_diameter).map_err(SimError::Scene)?;
+        let coupling = coupled_melt(scene, &params, &derived, &mut state)?;
         let threads = scene.numerics.threads;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -121,6 +130,7 @@ impl Simulation {
             scene: scene.clone(),
             neighbors: NeighborList::new(melt.interaction_range(params.max_radius), &params),
             melt,
+            coupling,
             params,
             derived,
             forces,
@@ -136,6 +146,16 @@ impl Simulation {
             ));
         }
         Ok(sim)
+    }
+
+    /// The grid side of a coupled run (plan, last fluid step), if any.
+    pub fn fluid_coupling(&self) -> Option<&crate::coupling::FluidCoupling> {
+        self.coupling.as_ref()
+    }
+    /// The melt as each particle saw it in the last step (u_f, ε_f, ∇p),
+    /// interpolated from the grid; empty without a fluid grid.
+    pub fn fluid_at_particles(&self) -> &[crate::coupling::FluidAtParticle] {
+        &self.melt.local
     }
 
     pub fn state(&self) -> &State {
@@ -225,6 +245,41 @@ impl Simulation {
         }
         s
     }
+}
+
+/// The coupling of a scene with `[fluid.grid]`: its plan (refusing a fluid dt
+/// that cannot work), and the melt's fields in the state — at rest around the
+/// particles for a fresh run, or the checkpoint's, which must fit the grid.
+fn coupled_melt(
+    scene: &Scene,
+    params: &Params,
+    derived: &Derived,
+    state: &mut State,
+) -> Result<Option<crate::coupling::FluidCoupling>, SimError> {
+    let plan = crate::fluid::plan(scene, derived.dt, derived.max_diameter).map_err(SimError::Scene)?;
+    let Some(plan) = plan else {
+        if state.fluid.is_some() {
+            return Err(SimError::Scene(
+                "the initial state carries fluid-grid fields, but the scene has no [fluid.grid]; add the grid it was                  run with or start from a state without a melt"
+                    .into(),
+            ));
+        }
+        return Ok(None);
+    };
+    let grid = &plan.solver.grid;
+    let fluid = state.fluid.get_or_insert_with(|| {
+        crate::coupling::initial_fluid_state(&plan, &state.particles.position, &state.particles.radius)
+    });
+    let fits = (0..3).all(|a| fluid.velocity[a].len() == if a < grid.dimension { grid.face_count(a) } else { 0 })
+        && fluid.pressure.len() == grid.cell_count()
+        && fluid.fluid_fraction.len() == grid.cell_count();
+    if !fits {
+        return Err(SimError::Scene(format!(
+            "the initial state's fluid fields do not fit fluid.grid.cells = {:?}; use the grid the state was run with",
+            grid.cells
+        )));
+    }
+    Ok(Some(crate::coupling::FluidCoupling::new(plan, params.gravity, fluid)))
 }
 
 fn load_state(path: &std::path::Path) -> Result<State, SimError> {

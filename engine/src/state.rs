@@ -10,11 +10,14 @@
 //! position[n]:[f64;3]  velocity[n]:[f64;3]  angular_velocity[n]:[f64;3]
 //! n_pair_springs:u64  { i:u32 j:u32 spring:[f64;3] }   (i < j, sorted, spring ≠ 0)
 //! n_wall_springs:u64  { i:u32 wall:u8 spring:[f64;3] } (sorted, spring ≠ 0)
+//! [ "fluid"  for u, v, w: len:u64 f64[len]   pressure: len:u64 f64[len]
+//!   fluid_fraction: len:u64 f64[len] ]        (only in a scene with a fluid grid)
 //! ```
 //!
 //! Springs that are zero are left out: a zero spring and an absent one are the
 //! same physics, so the hash does not depend on when the neighbour list was
-//! last rebuilt.
+//! last rebuilt. A scene without a fluid grid writes no fluid section, so its
+//! bytes (and hash) are what they were before the melt had a grid.
 
 use nalgebra::Vector3;
 
@@ -24,6 +27,7 @@ pub type Vec3 = Vector3<f64>;
 pub const WALL_SLOTS: usize = 6;
 
 const MAGIC: &[u8] = b"mush-state-v1";
+const FLUID_TAG: &[u8] = b"fluid";
 
 /// Per-particle data, one entry per particle in every vector.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -109,6 +113,8 @@ pub struct State {
     pub time: f64,
     pub particles: ParticleState,
     pub contacts: ContactHistory,
+    /// The melt's fields on the grid, in a scene with `[fluid.grid]`.
+    pub fluid: Option<crate::fluid::FluidState>,
 }
 
 /// A blake3 hash of a state's canonical bytes.
@@ -205,6 +211,14 @@ impl State {
             sink.put(&[w as u8]);
             sink.put(bytemuck::cast_slice(c.wall_spring[i][w].as_slice()));
         }
+        if let Some(f) = &self.fluid {
+            sink.put(FLUID_TAG);
+            let [u, v, w] = &f.velocity;
+            for field in [u, v, w, &f.pressure, &f.fluid_fraction] {
+                sink.put(&(field.len() as u64).to_le_bytes());
+                sink.put(bytemuck::cast_slice(field));
+            }
+        }
     }
 
     /// blake3 over the canonical little-endian layout.
@@ -253,6 +267,23 @@ impl State {
             let spring = r.vec3()?;
             *contacts.wall_spring.get_mut(i)?.get_mut(w)? = spring;
         }
+        let fluid = if r.at == bytes.len() {
+            None
+        } else {
+            if r.take(FLUID_TAG.len())? != FLUID_TAG {
+                return None;
+            }
+            let mut field = || -> Option<Vec<f64>> {
+                let len = usize::try_from(r.u64()?).ok()?;
+                (0..len).map(|_| r.f64()).collect()
+            };
+            let velocity = [field()?, field()?, field()?];
+            Some(crate::fluid::FluidState {
+                velocity,
+                pressure: field()?,
+                fluid_fraction: field()?,
+            })
+        };
         if r.at != bytes.len() {
             return None;
         }
@@ -261,6 +292,7 @@ impl State {
             time,
             particles: p,
             contacts,
+            fluid,
         })
     }
 }
@@ -310,6 +342,7 @@ mod tests {
             time: 7e-6,
             particles: p,
             contacts,
+            fluid: None,
         }
     }
 
@@ -320,6 +353,23 @@ mod tests {
         assert_eq!(back, s);
         assert_eq!(back.hash(), s.hash());
         assert!(State::from_bytes(&s.to_bytes()[..50]).is_none());
+    }
+
+    #[test]
+    fn fluid_fields_round_trip_and_change_the_hash() {
+        let dry = sample();
+        let mut wet = dry.clone();
+        wet.fluid = Some(crate::fluid::FluidState {
+            velocity: [vec![0.0, 1e-3, 0.0], vec![2e-3, -1e-3], Vec::new()],
+            pressure: vec![5.0, -2.5],
+            fluid_fraction: vec![0.9, 0.45],
+        });
+        let bytes = wet.to_bytes();
+        // "fluid" + 5 lengths + 3 + 2 + 0 + 2 + 2 values.
+        assert_eq!(bytes.len(), dry.to_bytes().len() + 5 + 5 * 8 + 9 * 8);
+        assert_eq!(State::from_bytes(&bytes).unwrap(), wet);
+        assert_ne!(wet.hash(), dry.hash());
+        assert!(State::from_bytes(&bytes[..bytes.len() - 3]).is_none());
     }
 
     #[test]

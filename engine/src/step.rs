@@ -1,8 +1,10 @@
 //! THE STEP, in the order of the model:
-//! neighbours → contact (pairs, then walls) → body forces → buoyancy →
-//! lubrication films → drag → implicit lubrication → integrate.
-//! Melt stages do nothing (and cost nothing) when the scene has no melt or
-//! no lubrication.
+//! the melt on the grid (a fluid step every k DEM steps with the particles
+//! frozen, then its fields at the particles) → neighbours → contact (pairs,
+//! then walls) → body forces → buoyancy → lubrication films → drag →
+//! implicit lubrication → integrate.
+//! Melt stages do nothing (and cost nothing) when the scene has no melt, no
+//! grid or no lubrication.
 //!
 //! Pair forces are computed once per pair, in parallel, each into its own
 //! slot; every particle then *gathers* its pairs in increasing partner order.
@@ -15,7 +17,7 @@ use crate::counters::timed;
 use crate::forces::contact::{spring_dashpot, ContactGeometry};
 use crate::neighbors::separation;
 use crate::params::Params;
-use crate::simulation::Simulation;
+use crate::simulation::{SimError, Simulation};
 use crate::state::{ContactHistory, ParticleState, Vec3, WALL_SLOTS};
 
 /// One pair's contribution, computed once and gathered by both particles.
@@ -34,12 +36,52 @@ pub(crate) struct PairForce {
 
 impl Simulation {
     /// Advance one fixed step.
+    ///
+    /// # Panics
+    /// When the melt's solve fails in a scene with a fluid grid (a scene
+    /// without one cannot fail); runs use [`Simulation::try_step`].
     pub fn step(&mut self) {
-        let pool = std::sync::Arc::clone(&self.pool);
-        pool.install(|| self.advance());
+        if let Err(e) = self.try_step() {
+            panic!("{e}");
+        }
     }
 
-    fn advance(&mut self) {
+    /// Advance one fixed step; a fluid solve that does not converge stops the
+    /// run before the particles move, leaving the state as it was.
+    pub fn try_step(&mut self) -> Result<(), SimError> {
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| self.advance())
+    }
+
+    fn advance(&mut self) -> Result<(), SimError> {
+        if let Some(coupling) = &mut self.coupling {
+            let state = &mut self.state;
+            let melt = &mut self.melt;
+            timed(&mut self.times.fluid, || {
+                let fluid = state.fluid.as_mut().expect("a coupled state carries the melt's fields");
+                let p = &state.particles;
+                if coupling.is_fluid_step(state.step) {
+                    let drag = melt.drag_coefficients(p);
+                    let mut trial = fluid.clone();
+                    coupling
+                        .advance(
+                            &mut trial,
+                            &p.position,
+                            &p.radius,
+                            &self.params.mass,
+                            &p.velocity,
+                            &drag,
+                        )
+                        .map_err(|source| SimError::Fluid {
+                            step: state.step,
+                            source,
+                        })?;
+                    *fluid = trial;
+                }
+                melt.local = coupling.sample(fluid, &p.position);
+                Ok(())
+            })?;
+        }
         let params = &self.params;
         let state = &mut self.state;
         let times = &mut self.times;
@@ -111,6 +153,7 @@ impl Simulation {
         state.step += 1;
         state.time = state.step as f64 * params.dt;
         times.steps += 1;
+        Ok(())
     }
 }
 

@@ -1,8 +1,7 @@
 //! The fluid grid's scene keys end to end: the coupled benchmark scene parses,
 //! its fluid schedule is derived from the DEM dt, a fluid dt that cannot
-//! converge is refused before running with the reason, and (until the grid
-//! is coupled into the step) a scene with a grid is refused rather than run
-//! without its melt.
+//! converge is refused before running with the reason, and a coupled scene
+//! runs with the melt's fields in its state.
 
 use std::path::Path;
 
@@ -20,12 +19,12 @@ fn the_injection_benchmark_plans_its_fluid_from_the_dem_step() {
     let scene = bench(&[]).unwrap();
     let grid = scene.fluid.as_ref().unwrap().grid.as_ref().unwrap();
     assert_eq!(grid.cells, [20, 10, 1]);
-    let e = match Simulation::new(&scene) {
-        Ok(_) => panic!("a fluid-grid scene must not run uncoupled"),
-        Err(e) => e.to_string(),
-    };
-    assert!(e.contains("every 67 DEM steps") && e.contains("9.962e-4"), "{e}");
-    assert!(e.contains("not implemented yet"), "{e}");
+    let sim = Simulation::new(&scene).unwrap();
+    let plan = &sim.fluid_coupling().expect("coupled").plan;
+    assert_eq!(plan.every, 67);
+    assert!((plan.dt - 67.0 * sim.dt()).abs() < 1e-18 && (plan.dt - 9.962e-4).abs() < 1e-6);
+    let fluid = sim.state().fluid.as_ref().expect("the melt's fields are state");
+    assert_eq!(fluid.pressure.len(), 200);
 }
 
 #[test]

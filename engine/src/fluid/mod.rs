@@ -16,5 +16,5 @@ pub mod validation;
 
 pub use grid::{End, Grid, GridError, Inlet, SideKind};
 pub use linsolve::SolveStats;
-pub use setup::{plan, refuse_uncoupled, FluidPlan};
+pub use setup::{plan, FluidPlan};
 pub use solve::{FluidError, FluidProperties, FluidSolver, FluidState, FluidStepReport, Interphase, SolverSettings};

@@ -95,22 +95,6 @@ pub fn plan(scene: &Scene, dem_dt: f64, max_diameter: f64) -> Result<Option<Flui
     }))
 }
 
-/// A scene with `[fluid.grid]` is planned (so a fluid dt that cannot work
-/// is refused with its reason) and then refused as a whole: the two-way
-/// coupling of the grid into the DEM step is not wired yet, and running the
-/// particles without the grid the scene asks for would be wrong physics.
-pub fn refuse_uncoupled(scene: &Scene, dem_dt: f64, max_diameter: f64) -> Result<(), String> {
-    match plan(scene, dem_dt, max_diameter)? {
-        None => Ok(()),
-        Some(p) => Err(format!(
-            "fluid.grid ({} × {} × {} cells, the melt every {} DEM steps, fluid dt {:.3e} s) is valid, but coupling \
-             a fluid grid into the DEM step is not implemented yet (issue 5); remove [fluid.grid] to run with a \
-             uniform melt",
-            p.solver.grid.cells[0], p.solver.grid.cells[1], p.solver.grid.cells[2], p.every, p.dt
-        )),
-    }
-}
-
 /// The grid of a scene: the domain, its periodic axes, the outlet and inlets.
 pub fn build_grid(scene: &Scene, g: &FluidGrid) -> Result<Grid, String> {
     let d = &scene.domain;

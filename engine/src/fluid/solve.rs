@@ -32,6 +32,15 @@
 //!   resistance is part of the pressure equation
 //!   −∇·(ε²/a ∇δp) = −(∂ε/∂t + ∇·(ε u*)). At a steady state δp = 0 and the
 //!   steady discrete equations hold exactly (no splitting error).
+//! * Continuity in coupled runs is written for the mixture,
+//!   ∇·(ε u + ε_s v_s) = 0 with ε_s v_s the particles' volume flux deposited
+//!   with the kernel (`Interphase::solids`): continuum-equivalent to
+//!   ∂ε/∂t + ∇·(ε u) = 0 (∂ε/∂t = ∇·(ε_s v_s)), but smooth in time. With
+//!   cell binning a particle crossing a face changes a cell's ε by
+//!   V_p/V_cell at once, and ∂ε/∂t from two snapshots turns that jump into a
+//!   melt pulse of order h ΔΦ/(ε dt) (≈ 1 m/s in the injection benchmark)
+//!   that blows the coupled run up. Without a solid flux (fixed beds,
+//!   validation) the snapshot form ∂ε/∂t is used.
 //! * Every linear system is solved by MIC(0)-preconditioned CG to
 //!   ‖r‖₂ ≤ tolerance·‖b‖₂; a solve that does not reach it is an error.
 
@@ -108,6 +117,18 @@ pub struct Interphase {
     pub coefficient: Vec<f64>,
     /// K v_s per component (N/m³).
     pub source: [Vec<f64>; 3],
+    /// The particles as a continuum on the grid (coupled runs); `None`:
+    /// a fixed medium, continuity from the change of ε between steps.
+    pub solids: Option<Solids>,
+}
+
+/// The particles' volume flux and mass per cell, deposited with the kernel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solids {
+    /// ε_s v_s per component (m/s).
+    pub flux: [Vec<f64>; 3],
+    /// Φ ρ_p (kg/m³).
+    pub mass: Vec<f64>,
 }
 
 impl Interphase {
@@ -116,6 +137,7 @@ impl Interphase {
         Interphase {
             coefficient: vec![0.0; n],
             source: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            solids: None,
         }
     }
 }
@@ -181,7 +203,6 @@ impl FluidSolver {
     ) -> Result<FluidStepReport, FluidError> {
         let g = &self.grid;
         let dim = g.dimension;
-        let rho = self.properties.density;
         let mut report = FluidStepReport::default();
 
         // Face coefficients with the new fluid fraction.
@@ -208,18 +229,9 @@ impl FluidSolver {
         }
 
         // Projection.
-        let mut inverse_a: Vec<Vec<f64>> = Vec::with_capacity(dim);
-        for a in 0..dim {
-            inverse_a.push(
-                face_eps[a]
-                    .iter()
-                    .zip(&face_k[a])
-                    .map(|(e, k)| 1.0 / (e * rho / dt + k))
-                    .collect(),
-            );
-        }
-        let (matrix, rhs) =
-            self.pressure_system(&predicted, fraction, &state.fluid_fraction, &face_eps, &inverse_a, dt);
+        let (response, mobility) = self.pressure_response(&face_eps, &face_k, interphase, dt);
+        let solids = self.solid_source(fraction, &state.fluid_fraction, interphase, dt);
+        let (matrix, rhs) = self.pressure_system(&predicted, fraction, &solids, &mobility);
         let mut delta = vec![0.0; g.cell_count()];
         let stats = pcg(
             &matrix,
@@ -232,12 +244,12 @@ impl FluidSolver {
         report.pressure = stats;
 
         for a in 0..dim {
-            self.correct(a, &mut predicted[a], &delta, &face_eps[a], &inverse_a[a]);
+            self.correct(a, &mut predicted[a], &delta, &response[a]);
         }
         for (p, d) in state.pressure.iter_mut().zip(&delta) {
             *p += d;
         }
-        let old_fraction = std::mem::replace(&mut state.fluid_fraction, fraction.to_vec());
+        state.fluid_fraction = fraction.to_vec();
         for a in 0..dim {
             state.velocity[a] = std::mem::take(&mut predicted[a]);
         }
@@ -249,8 +261,8 @@ impl FluidSolver {
         let divergence = self.divergence(&state.velocity, fraction);
         report.continuity_residual = divergence
             .iter()
-            .zip(fraction.iter().zip(&old_fraction))
-            .map(|(d, (new, old))| (d + (new - old) / dt).abs())
+            .zip(&solids)
+            .map(|(d, s)| (d + s).abs())
             .fold(0.0, f64::max);
         let finite =
             state.pressure.iter().all(|p| p.is_finite()) && state.velocity.iter().flatten().all(|v| v.is_finite());
@@ -579,14 +591,47 @@ impl FluidSolver {
 
     /// ∇·(ε u) per cell (1/s).
     pub(crate) fn divergence(&self, velocity: &[Vec<f64>; 3], fraction: &[f64]) -> Vec<f64> {
-        let g = &self.grid;
-        let cshape = g.cells;
-        let flux: Vec<Vec<f64>> = (0..g.dimension)
+        let flux: Vec<Vec<f64>> = (0..self.grid.dimension)
             .map(|a| {
                 let eps = self.face_values(a, fraction, true);
                 eps.iter().zip(&velocity[a]).map(|(e, u)| e * u).collect()
             })
             .collect();
+        self.face_divergence(&flux)
+    }
+
+    /// The solids' part of continuity per cell (1/s): ∇·(ε_s v_s) from the
+    /// deposited flux (zero through every non-periodic boundary: particles do
+    /// not cross walls, inlets or outlets), or (ε_new − ε_old)/dt without one.
+    fn solid_source(&self, fraction: &[f64], old_fraction: &[f64], interphase: &Interphase, dt: f64) -> Vec<f64> {
+        let Some(Solids { flux, .. }) = &interphase.solids else {
+            return fraction
+                .iter()
+                .zip(old_fraction)
+                .map(|(new, old)| (new - old) / dt)
+                .collect();
+        };
+        let g = &self.grid;
+        let face_flux: Vec<Vec<f64>> = (0..g.dimension)
+            .map(|a| {
+                let shape = g.face_shape(a);
+                let mut f = self.face_values(a, &flux[a], false);
+                for (k, value) in f.iter_mut().enumerate() {
+                    let m = Grid::multi(&shape, k);
+                    if !g.periodic(a) && (m[a] == 0 || m[a] == g.cells[a]) {
+                        *value = 0.0;
+                    }
+                }
+                f
+            })
+            .collect();
+        self.face_divergence(&face_flux)
+    }
+
+    /// Σ_a (F_a(hi face) − F_a(lo face))/h_a per cell.
+    fn face_divergence(&self, flux: &[Vec<f64>]) -> Vec<f64> {
+        let g = &self.grid;
+        let cshape = g.cells;
         (0..g.cell_count())
             .map(|c| {
                 let m = Grid::multi(&cshape, c);
@@ -601,14 +646,72 @@ impl FluidSolver {
             .collect()
     }
 
+    /// How the melt and the mixture respond to a pressure increment, per face
+    /// of each component: Δu = −r ∇δp and Δ(ε u + ε_s v_s) = −M ∇δp.
+    ///
+    /// Melt alone (no particle mass on the face): a = ερ/dt + K, r = ε/a,
+    /// M = ε²/a. With the particles' mass on the face (Φρ_p, deposited), the
+    /// solids are taken to respond over the fluid step as a continuum with
+    /// inertia a_s = Φρ_p/dt + K, coupled to the melt by the same drag K:
+    ///
+    /// ```text
+    /// a u − K v = … − ε ∇δp,   a_s v − K u = … − Φ ∇δp,   D = a a_s − K²
+    /// r = (ε a_s + Φ K)/D,     M = (ε² a_s + 2 ε Φ K + Φ² a)/D
+    /// ```
+    ///
+    /// so the pressure that keeps the mixture's flux divergence-free already
+    /// accounts for the particles it will push (their inertia and their drag).
+    /// Leaving the solids out (M = ε²/a) is the partitioned scheme's
+    /// added-mass instability: with the solids' response lagged, a velocity
+    /// disturbance is fed back amplified by ≈ Φ ρ_f/(ε ρ_p) at any dt — 1.2 in
+    /// the injection benchmark's bed (Φ = 0.6, ρ_f/ρ_p = 0.8), which diverged
+    /// within a few hundred DEM steps even with a fluid step every DEM step.
+    fn pressure_response(
+        &self,
+        face_eps: &[Vec<f64>],
+        face_k: &[Vec<f64>],
+        interphase: &Interphase,
+        dt: f64,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let rho = self.properties.density;
+        let dim = self.grid.dimension;
+        let mut response = Vec::with_capacity(dim);
+        let mut mobility = Vec::with_capacity(dim);
+        for a in 0..dim {
+            let mass = match &interphase.solids {
+                Some(s) => self.face_values(a, &s.mass, false),
+                None => vec![0.0; face_eps[a].len()],
+            };
+            let (r, m): (Vec<f64>, Vec<f64>) = face_eps[a]
+                .iter()
+                .zip(&face_k[a])
+                .zip(&mass)
+                .map(|((&e, &k), &solid_mass)| {
+                    let a_f = e * rho / dt + k;
+                    if solid_mass <= 0.0 {
+                        return (e / a_f, e * e / a_f);
+                    }
+                    let phi = 1.0 - e;
+                    let a_s = solid_mass / dt + k;
+                    let d = a_f * a_s - k * k;
+                    (
+                        (e * a_s + phi * k) / d,
+                        (e * e * a_s + 2.0 * e * phi * k + phi * phi * a_f) / d,
+                    )
+                })
+                .unzip();
+            response.push(r);
+            mobility.push(m);
+        }
+        (response, mobility)
+    }
+
     fn pressure_system(
         &self,
         predicted: &[Vec<f64>; 3],
         fraction: &[f64],
-        old_fraction: &[f64],
-        eps: &[Vec<f64>],
-        inverse_a: &[Vec<f64>],
-        dt: f64,
+        solids: &[f64],
+        mobility: &[Vec<f64>],
     ) -> (Stencil, Vec<f64>) {
         let g = &self.grid;
         let dim = g.dimension;
@@ -616,17 +719,13 @@ impl FluidSolver {
         let wrap = [0, 1, 2].map(|b| b < dim && g.periodic(b));
         let mut matrix = Stencil::new(cshape, dim, wrap);
         let divergence = self.divergence(predicted, fraction);
-        let mut rhs: Vec<f64> = divergence
-            .iter()
-            .zip(fraction.iter().zip(old_fraction))
-            .map(|(d, (new, old))| -(d + (new - old) / dt))
-            .collect();
+        let mut rhs: Vec<f64> = divergence.iter().zip(solids).map(|(d, s)| -(d + s)).collect();
         for c in 0..g.cell_count() {
             let m = Grid::multi(&cshape, c);
             for a in 0..dim {
                 let shape = g.face_shape(a);
                 let h2 = g.spacing[a] * g.spacing[a];
-                let coefficient = |f: usize| eps[a][f] * eps[a][f] * inverse_a[a][f] / h2;
+                let coefficient = |f: usize| mobility[a][f] / h2;
                 // + face of the cell.
                 let hi = g.upper_face(m, a);
                 let fh = Grid::index(&shape, hi);
@@ -662,8 +761,8 @@ impl FluidSolver {
         (matrix, rhs)
     }
 
-    /// u = u* − (ε/a) ∂δp/∂x_a on interior and outlet faces.
-    fn correct(&self, a: usize, u: &mut [f64], delta: &[f64], eps: &[f64], inverse_a: &[f64]) {
+    /// u = u* − r ∇δp on interior and outlet faces.
+    fn correct(&self, a: usize, u: &mut [f64], delta: &[f64], response: &[f64]) {
         let g = &self.grid;
         let shape = g.face_shape(a);
         for (f, value) in u.iter_mut().enumerate() {
@@ -685,7 +784,7 @@ impl FluidSolver {
                 }
                 FaceKind::Fixed { .. } => continue,
             };
-            *value -= eps[f] * inverse_a[f] * gradient;
+            *value -= response[f] * gradient;
         }
     }
 

@@ -294,19 +294,21 @@ pub fn ergun(cells_y: usize, kernel: Kernel, velocities: &[f64]) -> Result<Vec<E
             dt: 1.0,
         };
         // No gravity: p′ excludes the melt's hydrostatic part anyway.
-        let mut melt = coupling::FluidCoupling::new(plan, Vec3::zeros(), &bed.position, &bed.radius);
+        let mut fluid = coupling::initial_fluid_state(&plan, &bed.position, &bed.radius);
+        let mut melt = coupling::FluidCoupling::new(plan, Vec3::zeros(), &fluid);
         let rest = vec![Vec3::zeros(); bed.position.len()];
+        let mass = vec![0.0; bed.position.len()];
         let mut steps = 0;
         for step in 1..=100 {
             steps = step;
             let coefficient: Vec<f64> = melt
-                .sample(&bed.position)
+                .sample(&fluid, &bed.position)
                 .iter()
                 .map(|s| ergun_particle_coefficient(bed.diameter, s.fluid_fraction, s.velocity.norm(), MELT))
                 .collect();
-            let before = melt.state.pressure.clone();
-            melt.advance(&bed.position, &bed.radius, &rest, &coefficient)?;
-            let pressure = &melt.state.pressure;
+            let before = fluid.pressure.clone();
+            melt.advance(&mut fluid, &bed.position, &bed.radius, &mass, &rest, &coefficient)?;
+            let pressure = &fluid.pressure;
             let scale = pressure.iter().fold(0.0_f64, |m, p| m.max(p.abs()));
             let change = pressure
                 .iter()
@@ -317,7 +319,7 @@ pub fn ergun(cells_y: usize, kernel: Kernel, velocities: &[f64]) -> Result<Vec<E
                 break;
             }
         }
-        let state = &melt.state;
+        let state = &fluid;
         // −dp′/dy between the cell rows whose centres are a cell inside the
         // bed's top and bottom, averaged over x.
         let h = grid.spacing[1];

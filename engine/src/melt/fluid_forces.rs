@@ -1,22 +1,63 @@
-//! The per-particle fluid forces of a scene without a grid: buoyancy
-//! (−ρ_f V_p g) and drag c (u_f − v_p), c = V_p β_d/(1 − ε_f), advanced by the
-//! scene's drag integrator.
+//! The per-particle fluid forces: buoyancy (the pressure force −V_p ∇p,
+//! which is −ρ_f V_p g in a hydrostatic melt) and drag c (u_f − v_p),
+//! c = V_p β_d/(1 − ε_f), advanced by the scene's drag integrator.
+//!
+//! The melt a particle sees is the scene's uniform melt, or, in a scene with
+//! a fluid grid, the grid's u_f, ε_f and ∇p interpolated to the particle
+//! (`local`, one entry per particle, refreshed every step by the coupling).
 
 use rayon::prelude::*;
 
 use super::FluidModel;
-use crate::forces::buoyancy::{hydrostatic_buoyancy, sphere_volume};
+use crate::coupling::FluidAtParticle;
+use crate::forces::buoyancy::{hydrostatic_buoyancy, pressure_gradient_force, sphere_volume};
 use crate::forces::drag::{particle_drag_coefficient, DragInput};
 use crate::params::Params;
 use crate::scene_melt::DragIntegrator;
 use crate::state::{ParticleState, Vec3};
 
-/// −ρ_f V_p g on every particle.
-pub(crate) fn buoyancy(params: &Params, fluid: &FluidModel, radius: &[f64], out: &mut [Vec3]) {
+/// −V_p ∇p on every particle: −ρ_f V_p g without a grid.
+pub(crate) fn buoyancy(
+    params: &Params,
+    fluid: &FluidModel,
+    local: &[FluidAtParticle],
+    radius: &[f64],
+    out: &mut [Vec3],
+) {
     let g = params.gravity;
-    out.par_iter_mut()
-        .zip(radius.par_iter())
-        .for_each(|(f, r)| *f = hydrostatic_buoyancy(fluid.density, sphere_volume(*r), &g));
+    out.par_iter_mut().enumerate().for_each(|(k, f)| {
+        let volume = sphere_volume(radius[k]);
+        *f = match local.get(k) {
+            Some(at) => pressure_gradient_force(volume, &at.pressure_gradient),
+            None => hydrostatic_buoyancy(fluid.density, volume, &g),
+        }
+    });
+}
+
+/// The melt velocity u_f and fluid fraction ε_f particle k sees.
+#[inline]
+pub(crate) fn melt_at(fluid: &FluidModel, local: &[FluidAtParticle], k: usize) -> (Vec3, f64) {
+    match local.get(k) {
+        Some(at) => (at.velocity, at.fluid_fraction),
+        None => (fluid.velocity, fluid.fluid_fraction),
+    }
+}
+
+/// The drag coefficient c = V_p β_d/(1 − ε_f) (kg/s) of particle k at its
+/// current slip.
+#[inline]
+pub(crate) fn drag_coefficient(fluid: &FluidModel, local: &[FluidAtParticle], p: &ParticleState, k: usize) -> f64 {
+    let (melt_velocity, fluid_fraction) = melt_at(fluid, local, k);
+    particle_drag_coefficient(
+        fluid.law,
+        &DragInput {
+            diameter: 2.0 * p.radius[k],
+            fluid_fraction,
+            viscosity: fluid.viscosity,
+            fluid_density: fluid.density,
+            slip_speed: (melt_velocity - p.velocity[k]).norm(),
+        },
+    )
 }
 
 /// The fraction of the way to its terminal velocity a particle relaxes in one
@@ -51,6 +92,7 @@ pub(crate) fn relaxed_fraction(x: f64) -> f64 {
 pub(crate) fn drag(
     params: &Params,
     fluid: &FluidModel,
+    local: &[FluidAtParticle],
     p: &ParticleState,
     other: &(dyn Fn(usize) -> Vec3 + Sync),
     out: &mut [Vec3],
@@ -65,29 +107,21 @@ pub(crate) fn drag(
         .for_each(|(k, ((f, resp), m_eff))| {
             let m = params.mass[k];
             let v = p.velocity[k];
-            let slip = fluid.velocity - v;
-            let c = particle_drag_coefficient(
-                fluid.law,
-                &DragInput {
-                    diameter: 2.0 * p.radius[k],
-                    fluid_fraction: fluid.fluid_fraction,
-                    viscosity: fluid.viscosity,
-                    fluid_density: fluid.density,
-                    slip_speed: slip.norm(),
-                },
-            );
+            let (melt_velocity, _) = melt_at(fluid, local, k);
+            let slip = melt_velocity - v;
+            let c = drag_coefficient(fluid, local, p, k);
             let (force, c_resp) = match fluid.integrator {
                 _ if c == 0.0 => (Vec3::zeros(), 0.0),
                 DragIntegrator::Explicit => (c * slip, 0.0),
                 DragIntegrator::Implicit => {
-                    let v_new = (m * v + dt * (other(k) + c * fluid.velocity)) / (m + c * dt);
-                    (c * (fluid.velocity - v_new), c)
+                    let v_new = (m * v + dt * (other(k) + c * melt_velocity)) / (m + c * dt);
+                    (c * (melt_velocity - v_new), c)
                 }
                 DragIntegrator::Exponential => {
                     let f_other = other(k);
                     let x = c * dt / m;
                     let fraction = relaxed_fraction(x);
-                    let terminal = fluid.velocity + f_other / c;
+                    let terminal = melt_velocity + f_other / c;
                     // v' − v = (v_T − v)(1 − e^{−x}).
                     let dv = (terminal - v) * fraction;
                     // An extra force ΔF moves v' by ΔF (1 − e^{−x})/c: m_eff = c dt/(1 − e^{−x}).

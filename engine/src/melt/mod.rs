@@ -91,6 +91,9 @@ pub(crate) struct Melt {
     /// m_eff = m + c_resp·dt (drag-augmented).
     pub drag_response: Vec<f64>,
     pub effective_mass: Vec<f64>,
+    /// The grid's melt at each particle in a coupled scene; empty for a
+    /// uniform melt (see `fluid_forces`).
+    pub local: Vec<crate::coupling::FluidAtParticle>,
     pub stats: LubricationStats,
     predicted_v: Vec<Vec3>,
     predicted_w: Vec<Vec3>,
@@ -108,7 +111,12 @@ impl Melt {
                 density: f.density,
                 viscosity: f.viscosity,
                 velocity: Vec3::from(f.velocity),
-                fluid_fraction: drag.fluid_fraction,
+                // With a grid the drag sees the grid's ε_f; this is then the
+                // densest the grid allows, for the explicit drag's stability check.
+                fluid_fraction: match &f.grid {
+                    Some(g) => 1.0 - g.packing_limit,
+                    None => drag.fluid_fraction,
+                },
                 drag: drag.enabled,
                 law: drag.law,
                 integrator: drag.integrator,
@@ -160,10 +168,22 @@ impl Melt {
 
 /// The stages the step calls, in the model's order.
 impl Melt {
-    /// Buoyancy −ρ_f V_p g on every particle.
+    /// Buoyancy −V_p ∇p on every particle (−ρ_f V_p g in a uniform melt).
     pub fn buoyancy(&self, params: &Params, p: &ParticleState, forces: &mut ForceBreakdown) {
         if let Some(f) = &self.fluid {
-            fluid_forces::buoyancy(params, f, &p.radius, &mut forces.buoyancy);
+            fluid_forces::buoyancy(params, f, &self.local, &p.radius, &mut forces.buoyancy);
+        }
+    }
+
+    /// Each particle's drag coefficient c_k (kg/s) at its current slip, for
+    /// the drag reaction deposited on the grid.
+    pub fn drag_coefficients(&self, p: &ParticleState) -> Vec<f64> {
+        match self.fluid.as_ref().filter(|f| f.drag) {
+            Some(f) => (0..p.len())
+                .into_par_iter()
+                .map(|k| fluid_forces::drag_coefficient(f, &self.local, p, k))
+                .collect(),
+            None => vec![0.0; p.len()],
         }
     }
 
@@ -237,6 +257,7 @@ impl Melt {
         fluid_forces::drag(
             params,
             f,
+            &self.local,
             p,
             &other,
             drag,
