@@ -2,7 +2,9 @@
 //! and from recorded runs (the logs alone, never the engine's step).
 
 pub mod critical;
+pub mod crosscheck;
 pub mod figures;
+pub mod fluid_forces;
 pub mod groups;
 pub mod load;
 pub mod math;

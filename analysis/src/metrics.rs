@@ -448,6 +448,7 @@ mod tests {
             domain_hi: [1.0, 1.0, 2e-3],
             species_density: vec![2500.0],
             melt,
+            drag: None,
             lubrication: true,
             cutoff: Cutoff::Relative(1.0),
         }

@@ -62,6 +62,18 @@ pub struct Melt {
     pub has_grid: bool,
 }
 
+/// The scene's drag (`[drag]`; the engine's defaults when absent).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DragInfo {
+    pub enabled: bool,
+    /// `drag.law`, as written (default `"wen_yu"`).
+    pub law: String,
+    /// ε_f at every particle without a grid (default 1).
+    pub fluid_fraction: f64,
+    /// `drag.integrator` (default `"exponential"`).
+    pub integrator: String,
+}
+
 /// What the analysis reads from a scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneInfo {
@@ -74,6 +86,8 @@ pub struct SceneInfo {
     /// ρ_p per species, kg m⁻³, in species order.
     pub species_density: Vec<f64>,
     pub melt: Option<Melt>,
+    /// The drag, in a scene with a melt.
+    pub drag: Option<DragInfo>,
     /// Whether lubrication is on (`[lubrication]` present and enabled).
     pub lubrication: bool,
     /// h_max (default 1 mean radius, the engine's default and the paper's j = 1).
@@ -142,6 +156,24 @@ impl SceneInfo {
                 has_grid: get(&root, "fluid.grid").is_some(),
             }),
         };
+        let text_or = |key: &str, default: &str| -> Result<String, SceneError> {
+            match get(&root, key) {
+                None => Ok(default.to_string()),
+                Some(v) => v
+                    .as_str()
+                    .map(str::to_string)
+                    .ok_or_else(|| SceneError::new(key, "is not a string")),
+            }
+        };
+        let drag = match melt {
+            None => None,
+            Some(_) => Some(DragInfo {
+                enabled: get(&root, "drag.enabled").and_then(Value::as_bool).unwrap_or(true),
+                law: text_or("drag.law", "wen_yu")?,
+                fluid_fraction: get(&root, "drag.fluid_fraction").and_then(number).unwrap_or(1.0),
+                integrator: text_or("drag.integrator", "exponential")?,
+            }),
+        };
         let lubrication = get(&root, "lubrication").is_some()
             && get(&root, "lubrication.enabled")
                 .and_then(Value::as_bool)
@@ -169,6 +201,7 @@ impl SceneInfo {
             domain_hi,
             species_density,
             melt,
+            drag,
             lubrication,
             cutoff,
         })
@@ -221,6 +254,12 @@ cutoff = { absolute = 1e-4 }
         );
         assert!(s.lubrication);
         assert_eq!(s.cutoff, Cutoff::Absolute(1e-4));
+        // No [drag] section: the engine's defaults.
+        let d = s.drag.clone().unwrap();
+        assert_eq!(
+            (d.enabled, d.law.as_str(), d.fluid_fraction, d.integrator.as_str()),
+            (true, "wen_yu", 1.0, "exponential")
+        );
         assert_eq!(s.slab_thickness(), 0.004);
         assert_eq!(s.gravity_magnitude(), 9.81);
     }

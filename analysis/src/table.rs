@@ -4,8 +4,9 @@
 
 use std::sync::Arc;
 
-use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
+use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
@@ -85,4 +86,44 @@ pub fn table_bytes(rows: &[Row]) -> Result<Vec<u8>, String> {
     let mut writer = ArrowWriter::try_new(Vec::new(), schema, Some(props)).map_err(|e| fail(&e))?;
     writer.write(&batch).map_err(|e| fail(&e))?;
     writer.into_inner().map_err(|e| fail(&e))
+}
+
+/// An analysis table read back (for scripts without Polars, and the tests).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TableRead {
+    /// Column names in file order.
+    pub columns: Vec<String>,
+    pub step: Vec<u64>,
+    /// Every float column by name; None where the value is null.
+    pub floats: std::collections::BTreeMap<String, Vec<Option<f64>>>,
+    pub dominant: Vec<Option<String>>,
+}
+
+/// Reads an analysis table written by [`table_bytes`].
+pub fn read_table(path: &std::path::Path) -> Result<TableRead, String> {
+    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot read the analysis table ({e})", path.display());
+    let file = std::fs::File::open(path).map_err(|e| fail(&e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| fail(&e))?;
+    let mut out = TableRead {
+        columns: builder.schema().fields().iter().map(|f| f.name().clone()).collect(),
+        ..TableRead::default()
+    };
+    for batch in builder.build().map_err(|e| fail(&e))? {
+        let batch = batch.map_err(|e| fail(&e))?;
+        for (field, array) in batch.schema().fields().iter().zip(batch.columns()) {
+            let any = array.as_any();
+            if let Some(a) = any.downcast_ref::<UInt64Array>() {
+                out.step.extend(a.values().iter().copied());
+            } else if let Some(a) = any.downcast_ref::<Float64Array>() {
+                let v = out.floats.entry(field.name().clone()).or_default();
+                v.extend((0..a.len()).map(|k| (!a.is_null(k)).then(|| a.value(k))));
+            } else if let Some(a) = any.downcast_ref::<StringArray>() {
+                out.dominant
+                    .extend((0..a.len()).map(|k| (!a.is_null(k)).then(|| a.value(k).to_string())));
+            } else {
+                return Err(fail(&format!("column `{}` has an unexpected type", field.name())));
+            }
+        }
+    }
+    Ok(out)
 }
