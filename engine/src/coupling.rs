@@ -233,38 +233,44 @@ pub fn sample_at_particles(
         .collect()
 }
 
-/// The drag reaction on the melt: particle k feels c_k (u_f@k − v_k), with
-/// c_k = V_p β/(1−ε_f) its drag coefficient (kg/s); the melt in cell c feels
-/// −Σ_k w_kc c_k (u_c − v_k)/V_cell, i.e. K_c = Σ w c_k / V_cell and
-/// K v_s = Σ w c_k v_k / V_cell. With the same weights, the particles'
-/// volume flux ε_s v_s = Σ w V_p v_k / V_cell for the melt's continuity and
-/// their mass Σ w m_k / V_cell for its pressure response.
-pub fn deposit_drag(
-    grid: &Grid,
-    kernel: Kernel,
-    position: &[Vec3],
-    radius: &[f64],
-    mass: &[f64],
-    coefficient: &[f64],
-    velocity: &[Vec3],
-) -> Interphase {
+/// The particles as the melt's step sees them.
+pub struct ParticleSide<'a> {
+    pub position: &'a [Vec3],
+    pub radius: &'a [f64],
+    pub mass: &'a [f64],
+    pub velocity: &'a [Vec3],
+    /// c_k = V_p β/(1−ε_f) at the current slip (kg/s).
+    pub drag_coefficient: &'a [f64],
+    /// Every force of the last step but drag (N).
+    pub other_force: &'a [Vec3],
+}
+
+/// The drag reaction on the melt: particle k feels c_k (u_f@k − v_k); the
+/// melt in cell c feels −Σ_k w_kc c_k (u_c − v_k)/V_cell, i.e.
+/// K_c = Σ w c_k / V_cell and K v_s = Σ w c_k v_k / V_cell. With the same
+/// weights, the particles as a continuum (`Solids`): their mass, momentum and
+/// non-drag forces per unit volume, from which the melt's step predicts how
+/// they will move.
+pub fn deposit_particles(grid: &Grid, kernel: Kernel, p: &ParticleSide) -> Interphase {
     let mut out = Interphase::none(grid);
     let n = grid.cell_count();
+    let zeros = || [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     let mut solids = Solids {
-        flux: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
         mass: vec![0.0; n],
+        momentum: zeros(),
+        force: zeros(),
     };
     let inv_volume = 1.0 / grid.cell_volume();
-    for k in 0..position.len() {
-        let (c, v) = (coefficient[k], velocity[k]);
-        let volume = particle_volume(radius[k]) * inv_volume;
-        for_each_weight(grid, kernel, &position[k], |cell, w| {
-            let drag = w * c * inv_volume;
-            out.coefficient[cell] += drag;
-            solids.mass[cell] += w * mass[k] * inv_volume;
+    for k in 0..p.position.len() {
+        let (c, v, m, f) = (p.drag_coefficient[k], p.velocity[k], p.mass[k], p.other_force[k]);
+        for_each_weight(grid, kernel, &p.position[k], |cell, w| {
+            let w = w * inv_volume;
+            out.coefficient[cell] += w * c;
+            solids.mass[cell] += w * m;
             for a in 0..grid.dimension {
-                out.source[a][cell] += drag * v[a];
-                solids.flux[a][cell] += w * volume * v[a];
+                out.source[a][cell] += w * c * v[a];
+                solids.momentum[a][cell] += w * m * v[a];
+                solids.force[a][cell] += w * f[a];
             }
         });
     }
@@ -331,23 +337,25 @@ impl FluidCoupling {
     }
 
     /// One fluid step of the plan's dt to the particles' current positions:
-    /// deposit Φ (clipped) and the drag reaction (particle drag coefficients
-    /// c_k and velocities v_k, lagged), solve, refresh the sampled fields.
+    /// deposit Φ (clipped), the drag reaction and the particles as a
+    /// continuum, solve, refresh the sampled fields.
     pub fn advance(
         &mut self,
         fluid: &mut FluidState,
-        position: &[Vec3],
-        radius: &[f64],
-        mass: &[f64],
-        velocity: &[Vec3],
-        drag_coefficient: &[f64],
+        particles: &ParticleSide,
     ) -> Result<crate::fluid::FluidStepReport, crate::fluid::FluidError> {
         let plan = &self.plan;
         let grid = &plan.solver.grid;
-        let deposited = deposit_solid_fraction(grid, plan.kernel, position, radius, plan.packing_limit);
+        let deposited = deposit_solid_fraction(
+            grid,
+            plan.kernel,
+            particles.position,
+            particles.radius,
+            plan.packing_limit,
+        );
         self.clipped_cells = deposited.clipped_cells;
         let fraction = deposited.fluid_fraction();
-        let interphase = deposit_drag(grid, plan.kernel, position, radius, mass, drag_coefficient, velocity);
+        let interphase = deposit_particles(grid, plan.kernel, particles);
         let report = plan.solver.step(fluid, &fraction, &interphase, plan.dt)?;
         self.last_report = report;
         self.cell_velocity = plan.solver.cell_velocity(&fluid.velocity);
@@ -500,7 +508,16 @@ mod tests {
         });
         let kernel = Kernel::Smooth { width: 0.007 };
         let m: Vec<f64> = r.iter().map(|r| 3300.0 * particle_volume(*r)).collect();
-        let reaction = deposit_drag(&grid, kernel, &x, &r, &m, &c, &v);
+        let f = vec![Vec3::zeros(); x.len()];
+        let side = ParticleSide {
+            position: &x,
+            radius: &r,
+            mass: &m,
+            velocity: &v,
+            drag_coefficient: &c,
+            other_force: &f,
+        };
+        let reaction = deposit_particles(&grid, kernel, &side);
         for a in 0..3 {
             let on_melt: f64 = (0..grid.cell_count())
                 .map(|k| grid.cell_volume() * (reaction.coefficient[k] * u[a][k] - reaction.source[a][k]))

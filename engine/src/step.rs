@@ -62,20 +62,23 @@ impl Simulation {
                 let p = &state.particles;
                 if coupling.is_fluid_step(state.step) {
                     let drag = melt.drag_coefficients(p);
+                    let forces = &self.forces;
+                    let other: Vec<Vec3> = (0..p.len())
+                        .map(|k| forces.total(k) - forces.drag.get(k).copied().unwrap_or_else(Vec3::zeros))
+                        .collect();
+                    let side = crate::coupling::ParticleSide {
+                        position: &p.position,
+                        radius: &p.radius,
+                        mass: &self.params.mass,
+                        velocity: &p.velocity,
+                        drag_coefficient: &drag,
+                        other_force: &other,
+                    };
                     let mut trial = fluid.clone();
-                    coupling
-                        .advance(
-                            &mut trial,
-                            &p.position,
-                            &p.radius,
-                            &self.params.mass,
-                            &p.velocity,
-                            &drag,
-                        )
-                        .map_err(|source| SimError::Fluid {
-                            step: state.step,
-                            source,
-                        })?;
+                    coupling.advance(&mut trial, &side).map_err(|source| SimError::Fluid {
+                        step: state.step,
+                        source,
+                    })?;
                     *fluid = trial;
                 }
                 melt.local = coupling.sample(fluid, &p.position);

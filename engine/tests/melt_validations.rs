@@ -78,3 +78,8 @@ fn print_bounce_curve() {
         );
     }
 }
+
+#[test]
+fn batch_settling_follows_richardson_zaki_with_the_grid() {
+    assert_passes("batch_settling");
+}

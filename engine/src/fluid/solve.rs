@@ -122,13 +122,25 @@ pub struct Interphase {
     pub solids: Option<Solids>,
 }
 
-/// The particles' volume flux and mass per cell, deposited with the kernel.
+/// The particles as a continuum on the grid, per cell, deposited with the
+/// kernel: what the melt's step needs to predict how they will move.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solids {
-    /// ε_s v_s per component (m/s).
-    pub flux: [Vec<f64>; 3],
     /// Φ ρ_p (kg/m³).
     pub mass: Vec<f64>,
+    /// Φ ρ_p v_s per component (kg m⁻² s⁻¹).
+    pub momentum: [Vec<f64>; 3],
+    /// The particles' forces other than drag (gravity, pressure force,
+    /// contacts, lubrication) per unit volume, per component (N/m³).
+    pub force: [Vec<f64>; 3],
+}
+
+/// `Solids` on the faces of each component.
+struct FaceSolids {
+    /// Φ ρ_p on the faces.
+    mass: Vec<Vec<f64>>,
+    /// Φ ρ_p v_s/dt + F_s on the faces (N/m³).
+    drive: Vec<Vec<f64>>,
 }
 
 impl Interphase {
@@ -211,10 +223,23 @@ impl FluidSolver {
             .map(|a| self.face_values(a, &interphase.coefficient, false))
             .collect();
 
+        let face_solids = interphase.solids.as_ref().map(|s| FaceSolids {
+            mass: (0..dim).map(|a| self.face_values(a, &s.mass, false)).collect(),
+            drive: (0..dim)
+                .map(|a| {
+                    let momentum = self.face_values(a, &s.momentum[a], false);
+                    let force = self.face_values(a, &s.force[a], false);
+                    momentum.iter().zip(&force).map(|(m, f)| m / dt + f).collect()
+                })
+                .collect(),
+        });
+
         // Predictor: each component implicitly, from the old fields.
         let mut predicted: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
         for a in 0..dim {
-            let (matrix, rhs) = self.momentum_system(a, state, fraction, &face_eps[a], &face_k[a], interphase, dt);
+            let solids_a = face_solids.as_ref().map(|s| (&s.mass[a][..], &s.drive[a][..]));
+            let (matrix, rhs) =
+                self.momentum_system(a, state, fraction, &face_eps[a], &face_k[a], interphase, solids_a, dt);
             let mut u = state.velocity[a].clone();
             let stats = pcg(
                 &matrix,
@@ -229,8 +254,16 @@ impl FluidSolver {
         }
 
         // Projection.
-        let (response, mobility) = self.pressure_response(&face_eps, &face_k, interphase, dt);
-        let solids = self.solid_source(fraction, &state.fluid_fraction, interphase, dt);
+        let (response, mobility) = self.pressure_response(&face_eps, &face_k, face_solids.as_ref(), dt);
+        let solids = self.solid_source(
+            fraction,
+            &state.fluid_fraction,
+            &face_eps,
+            &face_k,
+            face_solids.as_ref(),
+            &predicted,
+            dt,
+        );
         let (matrix, rhs) = self.pressure_system(&predicted, fraction, &solids, &mobility);
         let mut delta = vec![0.0; g.cell_count()];
         let stats = pcg(
@@ -243,8 +276,20 @@ impl FluidSolver {
         self.check("pressure", stats)?;
         report.pressure = stats;
 
+        // u = u* − r ∇δp; the solids' flux moves by −(M − ε r) ∇δp.
+        let mut solids = solids;
         for a in 0..dim {
-            self.correct(a, &mut predicted[a], &delta, &response[a]);
+            let gradient = self.face_gradient(a, &delta);
+            for (f, u) in predicted[a].iter_mut().enumerate() {
+                *u -= response[a][f] * gradient[f];
+            }
+            if face_solids.is_some() {
+                let push: Vec<f64> = (0..gradient.len())
+                    .map(|f| -(mobility[a][f] - face_eps[a][f] * response[a][f]) * gradient[f])
+                    .collect();
+                let divergence = self.face_divergence_of(a, &push);
+                solids.iter_mut().zip(divergence).for_each(|(s, d)| *s += d);
+            }
         }
         for (p, d) in state.pressure.iter_mut().zip(&delta) {
             *p += d;
@@ -467,6 +512,7 @@ impl FluidSolver {
         eps: &[f64],
         drag: &[f64],
         interphase: &Interphase,
+        solids: Option<(&[f64], &[f64])>,
         dt: f64,
     ) -> (Stencil, Vec<f64>) {
         let g = &self.grid;
@@ -487,13 +533,25 @@ impl FluidSolver {
                 FaceKind::Interior => {
                     let m = Grid::multi(&shape, f);
                     let e = eps[f];
-                    matrix.diag[f] += e * rho / dt + drag[f];
+                    // Drag toward the particles: with their mass on the face
+                    // they are eliminated (v_s = (R_s + K u)/a_s), so the melt
+                    // sees K − K²/a_s and the source K R_s/a_s; otherwise the
+                    // lagged K v_s.
+                    let k = drag[f];
+                    let (drag_diagonal, particle_source) = match solids {
+                        Some((mass, drive)) if mass[f] > 0.0 => {
+                            let a_s = mass[f] / dt + k;
+                            (k - k * k / a_s, k * drive[f] / a_s)
+                        }
+                        _ => (k, source[f]),
+                    };
+                    matrix.diag[f] += e * rho / dt + drag_diagonal;
                     let (lo, hi) = self.cells_beside_face(a, m);
                     let (lo, hi) = (lo.expect("interior face"), hi.expect("interior face"));
                     let gradient = (state.pressure[Grid::index(&g.cells, hi)]
                         - state.pressure[Grid::index(&g.cells, lo)])
                         / g.spacing[a];
-                    let mut b = e * rho * u_old[f] / dt - e * gradient + e * self.driving_gradient[a] + source[f];
+                    let mut b = e * rho * u_old[f] / dt - e * gradient + e * self.driving_gradient[a] + particle_source;
                     if self.settings.advection {
                         b -= e * rho * self.advection(a, &state.velocity, m);
                     }
@@ -600,11 +658,23 @@ impl FluidSolver {
         self.face_divergence(&flux)
     }
 
-    /// The solids' part of continuity per cell (1/s): ∇·(ε_s v_s) from the
-    /// deposited flux (zero through every non-periodic boundary: particles do
-    /// not cross walls, inlets or outlets), or (ε_new − ε_old)/dt without one.
-    fn solid_source(&self, fraction: &[f64], old_fraction: &[f64], interphase: &Interphase, dt: f64) -> Vec<f64> {
-        let Some(Solids { flux, .. }) = &interphase.solids else {
+    /// The solids' part of continuity per cell (1/s): ∇·(Φ v_s) with v_s the
+    /// solids' velocity predicted for the end of the step on each face,
+    /// v_s = (Φρ_p v/dt + F_s + K u*)/(Φρ_p/dt + K) (zero through every
+    /// non-periodic boundary: particles do not cross walls, inlets or
+    /// outlets); without particles on the grid, (ε_new − ε_old)/dt.
+    #[allow(clippy::too_many_arguments)]
+    fn solid_source(
+        &self,
+        fraction: &[f64],
+        old_fraction: &[f64],
+        face_eps: &[Vec<f64>],
+        face_k: &[Vec<f64>],
+        solids: Option<&FaceSolids>,
+        predicted: &[Vec<f64>; 3],
+        dt: f64,
+    ) -> Vec<f64> {
+        let Some(solids) = solids else {
             return fraction
                 .iter()
                 .zip(old_fraction)
@@ -615,35 +685,44 @@ impl FluidSolver {
         let face_flux: Vec<Vec<f64>> = (0..g.dimension)
             .map(|a| {
                 let shape = g.face_shape(a);
-                let mut f = self.face_values(a, &flux[a], false);
-                for (k, value) in f.iter_mut().enumerate() {
-                    let m = Grid::multi(&shape, k);
-                    if !g.periodic(a) && (m[a] == 0 || m[a] == g.cells[a]) {
-                        *value = 0.0;
-                    }
-                }
-                f
+                (0..g.face_count(a))
+                    .map(|f| {
+                        let m = Grid::multi(&shape, f);
+                        let mass = solids.mass[a][f];
+                        if mass <= 0.0 || (!g.periodic(a) && (m[a] == 0 || m[a] == g.cells[a])) {
+                            return 0.0;
+                        }
+                        let k = face_k[a][f];
+                        let velocity = (solids.drive[a][f] + k * predicted[a][f]) / (mass / dt + k);
+                        (1.0 - face_eps[a][f]) * velocity
+                    })
+                    .collect()
             })
             .collect();
         self.face_divergence(&face_flux)
     }
 
-    /// Σ_a (F_a(hi face) − F_a(lo face))/h_a per cell.
-    fn face_divergence(&self, flux: &[Vec<f64>]) -> Vec<f64> {
+    /// (F(hi face) − F(lo face))/h_a per cell, for one component a.
+    fn face_divergence_of(&self, a: usize, flux: &[f64]) -> Vec<f64> {
         let g = &self.grid;
-        let cshape = g.cells;
+        let shape = g.face_shape(a);
         (0..g.cell_count())
             .map(|c| {
-                let m = Grid::multi(&cshape, c);
-                let mut d = 0.0;
-                for a in 0..g.dimension {
-                    let shape = g.face_shape(a);
-                    let hi = g.upper_face(m, a);
-                    d += (flux[a][Grid::index(&shape, hi)] - flux[a][Grid::index(&shape, m)]) / g.spacing[a];
-                }
-                d
+                let m = Grid::multi(&g.cells, c);
+                (flux[Grid::index(&shape, g.upper_face(m, a))] - flux[Grid::index(&shape, m)]) / g.spacing[a]
             })
             .collect()
+    }
+
+    /// Σ_a (F_a(hi face) − F_a(lo face))/h_a per cell.
+    fn face_divergence(&self, flux: &[Vec<f64>]) -> Vec<f64> {
+        let mut d = vec![0.0; self.grid.cell_count()];
+        for (a, component) in flux.iter().enumerate() {
+            d.iter_mut()
+                .zip(self.face_divergence_of(a, component))
+                .for_each(|(d, c)| *d += c);
+        }
+        d
     }
 
     /// How the melt and the mixture respond to a pressure increment, per face
@@ -670,7 +749,7 @@ impl FluidSolver {
         &self,
         face_eps: &[Vec<f64>],
         face_k: &[Vec<f64>],
-        interphase: &Interphase,
+        solids: Option<&FaceSolids>,
         dt: f64,
     ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let rho = self.properties.density;
@@ -678,16 +757,20 @@ impl FluidSolver {
         let mut response = Vec::with_capacity(dim);
         let mut mobility = Vec::with_capacity(dim);
         for a in 0..dim {
-            let mass = match &interphase.solids {
-                Some(s) => self.face_values(a, &s.mass, false),
-                None => vec![0.0; face_eps[a].len()],
-            };
-            let (r, m): (Vec<f64>, Vec<f64>) = face_eps[a]
-                .iter()
-                .zip(&face_k[a])
-                .zip(&mass)
-                .map(|((&e, &k), &solid_mass)| {
+            let shape = self.grid.face_shape(a);
+            let (r, m): (Vec<f64>, Vec<f64>) = (0..face_eps[a].len())
+                .map(|f| {
+                    let (e, k) = (face_eps[a][f], face_k[a][f]);
                     let a_f = e * rho / dt + k;
+                    let boundary = !self.grid.periodic(a) && {
+                        let m = Grid::multi(&shape, f);
+                        m[a] == 0 || m[a] == self.grid.cells[a]
+                    };
+                    // Particles cross no wall, inlet or outlet.
+                    let solid_mass = match solids {
+                        Some(s) if !boundary => s.mass[a][f],
+                        _ => 0.0,
+                    };
                     if solid_mass <= 0.0 {
                         return (e / a_f, e * e / a_f);
                     }
@@ -761,31 +844,30 @@ impl FluidSolver {
         (matrix, rhs)
     }
 
-    /// u = u* − r ∇δp on interior and outlet faces.
-    fn correct(&self, a: usize, u: &mut [f64], delta: &[f64], response: &[f64]) {
+    /// ∂δp/∂x_a on the faces of component a (interior and outlet faces; 0 on
+    /// fixed faces).
+    fn face_gradient(&self, a: usize, delta: &[f64]) -> Vec<f64> {
         let g = &self.grid;
         let shape = g.face_shape(a);
-        for (f, value) in u.iter_mut().enumerate() {
-            let m = Grid::multi(&shape, f);
-            let gradient = match g.face_kind[a][f] {
-                FaceKind::Interior => {
-                    let (lo, hi) = self.cells_beside_face(a, m);
-                    let (lo, hi) = (lo.expect("interior face"), hi.expect("interior face"));
-                    (delta[Grid::index(&g.cells, hi)] - delta[Grid::index(&g.cells, lo)]) / g.spacing[a]
-                }
-                FaceKind::Outlet => {
-                    let (lo, hi) = self.cells_beside_face(a, m);
-                    match (lo, hi) {
+        (0..g.face_count(a))
+            .map(|f| {
+                let m = Grid::multi(&shape, f);
+                match g.face_kind[a][f] {
+                    FaceKind::Interior => {
+                        let (lo, hi) = self.cells_beside_face(a, m);
+                        let (lo, hi) = (lo.expect("interior face"), hi.expect("interior face"));
+                        (delta[Grid::index(&g.cells, hi)] - delta[Grid::index(&g.cells, lo)]) / g.spacing[a]
+                    }
+                    FaceKind::Outlet => match self.cells_beside_face(a, m) {
                         // Outlet on the hi end: δp = 0 half a cell above the last centre.
                         (Some(c), None) => -delta[Grid::index(&g.cells, c)] / (0.5 * g.spacing[a]),
                         (None, Some(c)) => delta[Grid::index(&g.cells, c)] / (0.5 * g.spacing[a]),
                         _ => unreachable!("an outlet face is on the boundary"),
-                    }
+                    },
+                    FaceKind::Fixed { .. } => 0.0,
                 }
-                FaceKind::Fixed { .. } => continue,
-            };
-            *value -= response[f] * gradient;
-        }
+            })
+            .collect()
     }
 
     /// The gradient of p′ per cell (Pa/m): the mean of the two face

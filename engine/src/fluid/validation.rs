@@ -297,6 +297,7 @@ pub fn ergun(cells_y: usize, kernel: Kernel, velocities: &[f64]) -> Result<Vec<E
         let mut fluid = coupling::initial_fluid_state(&plan, &bed.position, &bed.radius);
         let mut melt = coupling::FluidCoupling::new(plan, Vec3::zeros(), &fluid);
         let rest = vec![Vec3::zeros(); bed.position.len()];
+        // A fixed bed: no particle mass on the grid, so nothing moves it.
         let mass = vec![0.0; bed.position.len()];
         let mut steps = 0;
         for step in 1..=100 {
@@ -307,7 +308,15 @@ pub fn ergun(cells_y: usize, kernel: Kernel, velocities: &[f64]) -> Result<Vec<E
                 .map(|s| ergun_particle_coefficient(bed.diameter, s.fluid_fraction, s.velocity.norm(), MELT))
                 .collect();
             let before = fluid.pressure.clone();
-            melt.advance(&mut fluid, &bed.position, &bed.radius, &mass, &rest, &coefficient)?;
+            let bed_side = coupling::ParticleSide {
+                position: &bed.position,
+                radius: &bed.radius,
+                mass: &mass,
+                velocity: &rest,
+                drag_coefficient: &coefficient,
+                other_force: &rest,
+            };
+            melt.advance(&mut fluid, &bed_side)?;
             let pressure = &fluid.pressure;
             let scale = pressure.iter().fold(0.0_f64, |m, p| m.max(p.abs()));
             let change = pressure

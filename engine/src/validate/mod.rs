@@ -4,6 +4,7 @@
 //! tolerance it must meet. `mush validate` prints them; quick ones also run
 //! in `cargo test`.
 
+pub mod batch_settling;
 pub mod bounce;
 pub mod extremes;
 pub mod settling;
@@ -98,6 +99,11 @@ pub fn all() -> &'static [Validation] {
             name: "bounce",
             about: "sphere on a wall in a viscous melt: e/e_dry vs St against the Gondret fit exp(−35/St)",
             run: bounce::run,
+        },
+        Validation {
+            name: "batch_settling",
+            about: "uniform suspension settling in a closed box, coupled to the melt on a grid: U/U_Stokes vs ε_f = 0.5…0.95 against Richardson–Zaki ε_f^4.65 (Wen–Yu)",
+            run: batch_settling::run,
         },
         Validation {
             name: "extremes",
