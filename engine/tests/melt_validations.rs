@@ -26,25 +26,11 @@ fn squeeze_film_closes_exponentially_over_three_decades() {
     assert_passes("squeeze");
 }
 
-/// The calibrated roughness (h_min = 2e-3 (R1 + R2), k_n = 1e3 N/m) brings the
-/// curve to within 0.102 of exp(−35/St) for St ≥ 20: the 0.1 is
-/// missed by 0.002 at St = 20 (docs/validation.md), so `mush validate bounce`
-/// reports that point as a miss. This test pins what is reached: no rebound
-/// for St ≤ 5 and every St ≥ 20 point within 0.11.
+/// With the calibrated roughness (cases/validate_bounce.toml) every sampled
+/// St ≥ 20 is within 0.1 of exp(−35/St) and nothing rebounds at St ≤ 5.
 #[test]
 fn rebound_follows_the_gondret_curve() {
-    let checks = (validate::find("bounce").unwrap().run)().unwrap();
-    for c in &checks {
-        println!(
-            "bounce: {} measured {:.4} expected {:.4} error {:.4}",
-            c.quantity, c.measured, c.expected, c.error
-        );
-        if c.note == "no rebound" {
-            assert!(c.passed, "{}", c.quantity);
-        } else if c.tolerance.is_finite() {
-            assert!(c.error <= 0.11, "{}: {}", c.quantity, c.error);
-        }
-    }
+    assert_passes("bounce");
 }
 
 #[test]
@@ -53,13 +39,17 @@ fn extreme_corners_are_stable_implicit_and_refused_explicit() {
 }
 
 /// The one-off calibration of the bounce roughness (`mush validate --calibrate`
-/// prints the same scan); its result is written in cases/validate_bounce.toml.
+/// runs the same search); its result is written in cases/validate_bounce.toml.
 #[test]
 #[ignore]
 fn calibrate_bounce_roughness() {
-    let candidates = [5e-4, 7e-4, 1e-3, 1.5e-3, 2e-3, 3e-3];
-    for (h, fit, low) in validate::bounce::calibrate(&candidates).unwrap() {
-        println!("h_min/(2R) = {h:.1e}: max |e/e_dry − fit| (St ≥ 20) = {fit:.4}, max e/e_dry (St ≤ 5) = {low:.4}");
+    let extra = std::env::var("MUSH_BOUNCE_SET").unwrap_or_default();
+    let o: Vec<String> = extra.split_whitespace().map(String::from).collect();
+    for t in validate::bounce::calibrate(5e-4, 8e-3, 14, &o).unwrap() {
+        println!(
+            "h_min/(2R) = {:.4e}: max |e/e_dry − fit| (St ≥ 20) = {:.4}, max e/e_dry (St ≤ 5) = {:.4}",
+            t.min_gap, t.misfit, t.low
+        );
     }
 }
 

@@ -23,9 +23,14 @@ pub struct Args {
     /// `<!-- tradeoff:begin -->` and `<!-- tradeoff:end -->` markers.
     #[arg(long)]
     pub write: Option<std::path::PathBuf>,
-    /// Scan the bounce roughness h_min/(R1+R2) and print the misfit of each.
+    /// Calibrate the bounce roughness h_min/(R1+R2): golden-section search for
+    /// the value that minimises the largest |e/e_dry − exp(−35/St)| over St ≥ 20.
     #[arg(long)]
     pub calibrate: bool,
+    /// With --calibrate: `key=value` overrides of the bounce scene (repeatable),
+    /// e.g. `--set contact.kn=3e2` to see how the calibration depends on k_n.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 pub fn main(args: Args) -> CliResult {
@@ -36,14 +41,24 @@ pub fn main(args: Args) -> CliResult {
         return Ok(());
     }
     if args.calibrate {
-        let candidates = [5e-4, 1e-3, 1.5e-3, 1.8e-3, 2e-3, 2.2e-3, 2.5e-3, 3e-3];
+        let (lo, hi, iterations) = (5e-4, 8e-3, 14);
+        println!("golden-section search of h_min/(2R) in [{lo:e}, {hi:e}], {iterations} steps");
         println!(
-            "{:>12} {:>22} {:>18}",
+            "{:>12} {:>22} {:>14}",
             "h_min/(2R)", "max |e - fit|, St>=20", "max e, St<=5"
         );
-        for (h, fit, low) in bounce::calibrate(&candidates)? {
-            println!("{h:>12.1e} {fit:>22.4} {low:>18.4}");
+        let trials = bounce::calibrate(lo, hi, iterations, &args.set)?;
+        let (best, scan) = trials.split_last().ok_or("the calibration made no trial")?;
+        for t in scan {
+            println!("{:>12.4e} {:>22.4} {:>14.4}", t.min_gap, t.misfit, t.low);
         }
+        println!(
+            "best: h_min/(2R) = {:.4e}, max |e/e_dry - exp(-35/St)| over St >= 20 = {:.4} (tolerance {}), max e/e_dry at St <= 5 = {:.4}",
+            best.min_gap,
+            best.misfit,
+            bounce::TOLERANCE,
+            best.low
+        );
         return Ok(());
     }
     if args.tradeoff {
@@ -72,7 +87,7 @@ pub fn main(args: Args) -> CliResult {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
-        println!("{} checks failed", failed);
+        println!("{failed} checks failed");
     }
     if failed > 0 {
         Err(format!("{failed} validation checks missed their tolerance"))

@@ -4,18 +4,46 @@
 //! fitted as exp(−35/St); no rebound below St ≈ 10 (physics.md §7).
 //! Scene: `cases/validate_bounce.toml`; St is set through η at fixed V, d, ρ_p.
 //!
-//! e is measured where the sphere leaves the lubrication cutoff h_max, e_dry
-//! is the wall's restitution coefficient. Tolerances (issue 3): within 0.1 of
-//! the fit for St ≥ 20, and no rebound (e = 0: the sphere stops inside the
-//! cutoff) for St ≤ 5. The roughness h_min is calibrated once by
-//! [`calibrate`] (`mush validate bounce --calibrate`) and written into the scene.
+//! e is measured as Gondret et al. do, from the speeds just before and just
+//! after the bounce outside the thin film: no other force acts here outside
+//! the lubrication cutoff h_max, so these are the speed on leaving h_max and
+//! the approach speed V. e_dry is the wall's restitution coefficient.
+//! Tolerances (issue 3): within [`TOLERANCE`] = 0.1 of the fit for every
+//! sampled St ≥ 20, and no rebound (e = 0: the sphere stops inside the
+//! cutoff) for St ≤ 5.
+//!
+//! Why the curve has the shape it has. The film takes two losses:
+//! * on the path, m dv = −c(h) dh with c = 6πηR²/h: a speed-independent
+//!   ΔV = V ln(h_max/h_min)/St on the way in and again on the way out. Alone
+//!   this gives e/e_dry ≈ 1 − κ/St, zero at a finite St and steep above it;
+//! * during the contact, the film held at h_min is a dashpot c(h_min) acting
+//!   for the contact time t_c: a loss proportional to the speed, roughly a
+//!   factor exp(−V t_c/(2 h_min St)), exponential in 1/St.
+//!
+//! No path loss 1 − κ/St alone comes within 0.1 of exp(−35/St) at both
+//! St = 20 (needs κ ≤ 18.5) and St = 50 (needs κ ≥ 20.2): the contact-time
+//! damping is what bends the curve toward the exponential, so the result
+//! depends on h_min and on t_c (k_n). k_n and h_max are recorded scene
+//! choices; h_min is calibrated once for the whole curve by [`calibrate`]
+//! (`mush validate --calibrate`, minimax over St ≥ 20) and written into the
+//! scene.
 
-use super::{scene, set, simulation, Check};
+use super::{scene, simulation, Check};
 
 pub const SCENE: &str = include_str!("../../../cases/validate_bounce.toml");
 
-/// Stokes numbers of the curve.
-pub const STOKES_NUMBERS: [f64; 10] = [2.0, 5.0, 10.0, 20.0, 30.0, 50.0, 100.0, 200.0, 500.0, 1000.0];
+/// Stokes numbers of the curve: the checked range St ≥ 20 is sampled
+/// densely between 20 and 100, where the model's curve and the fit differ most.
+pub const STOKES_NUMBERS: [f64; 15] = [
+    2.0, 5.0, 10.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 100.0, 150.0, 200.0, 500.0, 1000.0,
+];
+
+/// The curve is checked against the fit from this Stokes number up (issue 3).
+pub const FIT_FROM: f64 = 20.0;
+/// No rebound is required up to this Stokes number (issue 3).
+pub const NO_REBOUND_UP_TO: f64 = 5.0;
+/// Largest allowed |e/e_dry − exp(−35/St)| for St ≥ [`FIT_FROM`] (issue 3).
+pub const TOLERANCE: f64 = 0.1;
 
 /// The Gondret fit.
 pub fn gondret_fit(st: f64) -> f64 {
@@ -84,45 +112,96 @@ pub fn curve(overrides: &[String]) -> Result<Vec<(f64, f64)>, String> {
         .collect()
 }
 
-/// Largest |e/e_dry − fit| over St ≥ 20, and the largest e/e_dry at St ≤ 5.
+/// Largest |e/e_dry − fit| over St ≥ [`FIT_FROM`], and the largest e/e_dry at
+/// St ≤ [`NO_REBOUND_UP_TO`].
 pub fn misfit(curve: &[(f64, f64)]) -> (f64, f64) {
     let fit = curve
         .iter()
-        .filter(|(st, _)| *st >= 20.0)
+        .filter(|(st, _)| *st >= FIT_FROM)
         .map(|&(st, e)| (e - gondret_fit(st)).abs())
         .fold(0.0, f64::max);
     let low = curve
         .iter()
-        .filter(|(st, _)| *st <= 5.0)
+        .filter(|(st, _)| *st <= NO_REBOUND_UP_TO)
         .map(|&(_, e)| e)
         .fold(0.0, f64::max);
     (fit, low)
 }
 
-/// Scan the relative roughness h_min/(2R) and return (value, misfit) each.
-pub fn calibrate(candidates: &[f64]) -> Result<Vec<(f64, f64, f64)>, String> {
-    candidates
+/// One evaluation of the calibration: the relative roughness h_min/(2R), the
+/// misfit over St ≥ 20 and the largest rebound at St ≤ 5.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trial {
+    pub min_gap: f64,
+    pub misfit: f64,
+    pub low: f64,
+}
+
+/// The curve at relative roughness `min_gap` (with `overrides` for the other keys).
+pub fn trial(min_gap: f64, overrides: &[String]) -> Result<Trial, String> {
+    let mut o = overrides.to_vec();
+    o.push(format!("lubrication.min_gap.relative={min_gap:e}"));
+    let (misfit, low) = misfit(&curve(&o)?);
+    Ok(Trial { min_gap, misfit, low })
+}
+
+/// Calibrate h_min once for the whole curve: the relative roughness in
+/// [`lo`, `hi`] that minimises the largest |e/e_dry − exp(−35/St)| over every
+/// St ≥ 20 at once (minimax), found by golden-section search on ln h_min.
+///
+/// A larger h_min lowers the film's velocity-independent loss
+/// V ln(h_max/h_min)/St (raising e at St ≈ 20) but also the film's damping
+/// during contact (raising e at St ≈ 50–100 above the fit): the misfit is the
+/// larger of a falling and a rising error, a single valley. Returns every
+/// trial in the order made; the best one last.
+pub fn calibrate(lo: f64, hi: f64, iterations: usize, overrides: &[String]) -> Result<Vec<Trial>, String> {
+    const INVERSE_GOLDEN: f64 = 0.618_033_988_749_894_8;
+    let (mut a, mut b) = (lo.ln(), hi.ln());
+    let mut trials = Vec::new();
+    let evaluate = |x: f64, trials: &mut Vec<Trial>| -> Result<f64, String> {
+        let t = trial(x.exp(), overrides)?;
+        trials.push(t);
+        Ok(t.misfit)
+    };
+    let mut c = b - INVERSE_GOLDEN * (b - a);
+    let mut d = a + INVERSE_GOLDEN * (b - a);
+    let mut fc = evaluate(c, &mut trials)?;
+    let mut fd = evaluate(d, &mut trials)?;
+    for _ in 0..iterations {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INVERSE_GOLDEN * (b - a);
+            fc = evaluate(c, &mut trials)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INVERSE_GOLDEN * (b - a);
+            fd = evaluate(d, &mut trials)?;
+        }
+    }
+    let best = *trials
         .iter()
-        .map(|&h| {
-            let c = curve(&set(&[&format!("lubrication.min_gap.relative={h:e}")]))?;
-            let (fit, low) = misfit(&c);
-            Ok((h, fit, low))
-        })
-        .collect()
+        .min_by(|p, q| p.misfit.total_cmp(&q.misfit))
+        .expect("at least two trials");
+    trials.push(best);
+    Ok(trials)
 }
 
 pub fn run() -> Result<Vec<Check>, String> {
     let mut checks = Vec::new();
     for (st, e) in curve(&[])? {
-        if st >= 20.0 {
+        if st >= FIT_FROM {
             checks.push(Check::absolute(
                 format!("e/e_dry at St = {st}"),
                 e,
                 gondret_fit(st),
-                0.1,
+                TOLERANCE,
                 "vs exp(−35/St)",
             ));
-        } else if st <= 5.0 {
+        } else if st <= NO_REBOUND_UP_TO {
             checks.push(Check::absolute(
                 format!("e/e_dry at St = {st}"),
                 e,
