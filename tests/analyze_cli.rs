@@ -259,6 +259,27 @@ fn analyze_writes_the_table_and_plots_for_ids_box_and_nearest_groups() {
         "{read}"
     );
     assert_eq!(read["files_hashed"].as_u64(), Some(5), "scene.toml + 4 tables: {read}");
+    // A window hashes only the tables whose pages it reads: steps 300…400 are in the segments
+    // (200, 300] and (300, 400].
+    let window = dir.join("window");
+    ok(&[
+        "analyze",
+        path(&run),
+        "--ids",
+        "1",
+        "--from",
+        "300",
+        "--out",
+        path(&window),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(window.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(
+        json["read"]["files_hashed"].as_u64(),
+        Some(3),
+        "scene.toml + 2 tables: {json}"
+    );
+    assert_eq!(json["read"]["files_opened"].as_u64(), Some(2), "{json}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -414,8 +435,15 @@ fn damaged_run_files_are_refused_naming_the_file_and_nothing_is_written() {
         let bytes = std::fs::read(p).unwrap();
         std::fs::write(p, &bytes[..bytes.len() - 100]).unwrap();
     };
-    let cases: [(&str, Damage, &str); 5] = [
+    let flip_footer: Damage = |p| {
+        let mut bytes = std::fs::read(p).unwrap();
+        let at = bytes.len() - 40;
+        bytes[at] ^= 0x10;
+        std::fs::write(p, bytes).unwrap();
+    };
+    let cases: [(&str, Damage, &str); 6] = [
         ("particles/part-00001.parquet", flip, "its blake3 is"),
+        ("particles/part-00002.parquet", flip_footer, "its blake3 is"),
         ("particles/part-00003.parquet", truncate, "the manifest lists"),
         ("log/run-00000.mcap", truncate, "the manifest lists"),
         ("scene.toml", flip, "its blake3 is"),

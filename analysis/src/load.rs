@@ -4,9 +4,12 @@
 //! push-down:
 //!
 //! * **check**: every listed file must exist with its listed size (a truncated or missing file
-//!   is refused); the files the analysis reads — `scene.toml` and every `particles/*.parquet` —
-//!   must also have their listed blake3. The MCAP logs and state files are never read by the
-//!   analysis and are only size-checked (`mush verify` hashes everything);
+//!   is refused); `scene.toml` must have its listed blake3, and so must every particle table
+//!   whose pages the analysis reads, hashed before they are used. A table whose footer shows no
+//!   wanted step costs its footer only and is not hashed; should a damaged footer hide a wanted
+//!   step, the step is missing after the read, and then every table is hashed to name the damaged
+//!   one. The MCAP logs and state files are never read by the analysis and are only size-checked
+//!   (`mush verify` hashes everything);
 //! * **footer**: each table's footer is fetched once, without the page index;
 //! * **row groups**: a row group whose `step` statistics (min, max) hold no wanted step is
 //!   skipped, and a file with no kept row group costs only its footer;
@@ -113,6 +116,19 @@ pub struct Run {
     pub check: CheckStats,
 }
 
+/// Checks a listed file's blake3; returns its size.
+fn verify(dir: &Path, entry: &ManifestFile) -> Result<u64, LoadError> {
+    let path = dir.join(&entry.path);
+    let (size, blake3) = hash_file(&path)?;
+    if blake3 != entry.blake3 {
+        return Err(LoadError::BadFile {
+            path,
+            reason: format!("its blake3 is {blake3}, the manifest lists {}", entry.blake3),
+        });
+    }
+    Ok(size)
+}
+
 /// blake3 (hex) and size of a file.
 fn hash_file(path: &Path) -> Result<(u64, String), LoadError> {
     let mut file = File::open(path).map_err(|e| io(path, e))?;
@@ -128,11 +144,6 @@ fn hash_file(path: &Path) -> Result<(u64, String), LoadError> {
         hasher.update(&buf[..n]);
     }
     Ok((size, hasher.finalize().to_hex().to_string()))
-}
-
-/// Whether the analysis reads a listed file (and so checks its blake3, not only its size).
-fn analysis_reads(path: &str) -> bool {
-    path == "scene.toml" || (path.starts_with("particles/") && path.ends_with(".parquet"))
 }
 
 impl Run {
@@ -199,25 +210,14 @@ impl Run {
             }
             check.files_checked += 1;
         }
-        for f in manifest.files.iter().filter(|f| analysis_reads(&f.path)) {
-            let path = dir.join(&f.path);
-            let (size, blake3) = hash_file(&path)?;
-            if blake3 != f.blake3 {
-                return Err(LoadError::BadFile {
-                    path,
-                    reason: format!("its blake3 is {blake3}, the manifest lists {}", f.blake3),
-                });
-            }
-            check.files_hashed += 1;
-            check.bytes_hashed += size;
-        }
-        let scene_entry = manifest.files.iter().find(|f| f.path == "scene.toml");
-        if scene_entry.is_none() {
+        let Some(scene_entry) = manifest.files.iter().find(|f| f.path == "scene.toml") else {
             return Err(LoadError::BadManifest {
                 path: manifest_path,
                 reason: "it does not list scene.toml".into(),
             });
-        }
+        };
+        check.bytes_hashed += verify(dir, scene_entry)?;
+        check.files_hashed += 1;
         let scene_path = dir.join("scene.toml");
         let text = std::fs::read_to_string(&scene_path).map_err(|e| io(&scene_path, e))?;
         let scene = SceneInfo::parse(&text).map_err(|e| e.in_file(&scene_path))?;
@@ -241,6 +241,20 @@ impl Run {
     pub fn recorded_steps(&self) -> Vec<u64> {
         let every = self.manifest.output_every.max(1);
         (0..=self.manifest.steps / every).map(|k| k * every).collect()
+    }
+
+    /// Checks the blake3 of a particle table against the manifest; returns its size.
+    pub fn verify_table(&self, path: &Path) -> Result<u64, LoadError> {
+        let entry = self
+            .manifest
+            .files
+            .iter()
+            .find(|f| self.dir.join(&f.path) == path)
+            .ok_or_else(|| LoadError::BadManifest {
+                path: self.dir.join("manifest.json"),
+                reason: format!("it does not list {}", path.display()),
+            })?;
+        verify(&self.dir, entry)
     }
 
     /// Total bytes of the particle tables.
@@ -354,6 +368,9 @@ pub struct ReadStats {
     /// Rows the reader decoded (selected pages) and rows kept (wanted steps).
     pub rows_decoded: u64,
     pub rows_kept: u64,
+    /// Tables hashed against the manifest before their pages were read, and their bytes.
+    pub files_hashed: u64,
+    pub bytes_hashed: u64,
 }
 
 /// The [min, max] of `step` in a row group from its column statistics.
@@ -386,8 +403,25 @@ pub fn read_particles(
         files_total: run.particle_files.len() as u64,
         ..ReadStats::default()
     };
-    for path in &run.particle_files {
-        read_file(path, required, optional, wanted, &counter, &mut out, &mut stats)?;
+    let mut hashed = vec![false; run.particle_files.len()];
+    for (k, path) in run.particle_files.iter().enumerate() {
+        hashed[k] = read_file(run, path, required, optional, wanted, &counter, &mut out, &mut stats)?;
+    }
+    // Every wanted step is a recorded one: a step missing from what was read means a damaged
+    // footer hid it; the tables not hashed yet are hashed to name the damaged one.
+    let mut found: Vec<u64> = out.step.clone();
+    found.sort_unstable();
+    found.dedup();
+    if let Some(&missing) = wanted.iter().find(|s| found.binary_search(s).is_err()) {
+        for (k, path) in run.particle_files.iter().enumerate() {
+            if !hashed[k] {
+                run.verify_table(path)?;
+            }
+        }
+        return Err(LoadError::BadTable {
+            path: run.dir.join("particles"),
+            reason: format!("step {missing} is recorded by the manifest but is in no particle table"),
+        });
     }
     stats.bytes_read = counter.load(Ordering::Relaxed);
     stats.rows_kept = out.step.len() as u64;
@@ -425,8 +459,10 @@ fn with_page_index(
     reader.finish()
 }
 
+/// Reads one table into `out`; returns whether it was hashed (it is before its pages are read).
 #[allow(clippy::too_many_arguments)]
 fn read_file(
+    run: &Run,
     path: &Path,
     required: &[&str],
     optional: &[&str],
@@ -434,11 +470,18 @@ fn read_file(
     counter: &Arc<AtomicU64>,
     out: &mut Table,
     stats: &mut ReadStats,
-) -> Result<(), LoadError> {
+) -> Result<bool, LoadError> {
     let bad = |e: &dyn std::fmt::Display| table(path, e);
     let before = counter.load(Ordering::Relaxed);
     let file = CountingFile::open(path, Arc::clone(counter)).map_err(|e| io(path, e))?;
-    let metadata = read_footer(&file).map_err(|e| bad(&e))?;
+    let metadata = match read_footer(&file) {
+        Ok(m) => m,
+        Err(e) => {
+            // A damaged file is named as such; an intact one with an unreadable footer is a bug.
+            run.verify_table(path)?;
+            return Err(bad(&e));
+        }
+    };
     let schema = metadata.file_metadata().schema_descr();
     let leaf = |name: &str| (0..schema.num_columns()).find(|&k| schema.column(k).name() == name);
     let step_leaf = leaf("step").ok_or_else(|| bad(&"it has no `step` column"))?;
@@ -470,8 +513,10 @@ fn read_file(
     if keep.is_empty() {
         // Only the footer was read.
         stats.metadata_bytes += counter.load(Ordering::Relaxed) - before;
-        return Ok(());
+        return Ok(false);
     }
+    stats.bytes_hashed += run.verify_table(path)?;
+    stats.files_hashed += 1;
     let metadata = with_page_index(&file, metadata, &keep, step_leaf, &leaves).map_err(|e| bad(&e))?;
     stats.metadata_bytes += counter.load(Ordering::Relaxed) - before;
     let mut selectors = Vec::new();
@@ -532,7 +577,7 @@ fn read_file(
         let batch = batch.map_err(|e| bad(&e))?;
         append_batch(&batch, &names, wanted, out).map_err(|e| bad(&e))?;
     }
-    Ok(())
+    Ok(true)
 }
 
 fn append_batch(batch: &RecordBatch, columns: &[&str], wanted: &[u64], out: &mut Table) -> Result<(), String> {

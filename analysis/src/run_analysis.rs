@@ -70,7 +70,8 @@ pub struct ReadSummary {
     pub row_groups_total: u64,
     pub rows_decoded: u64,
     pub rows_kept: u64,
-    /// The manifest check: files whose size was checked, files hashed (blake3) and their bytes.
+    /// The manifest check: files whose size was checked (all), files hashed (blake3: the scene
+    /// and the tables whose pages were read) and their bytes.
     pub files_checked: u64,
     pub files_hashed: u64,
     pub bytes_hashed: u64,
@@ -90,8 +91,8 @@ impl ReadSummary {
             rows_decoded: read.rows_decoded,
             rows_kept: read.rows_kept,
             files_checked: check.files_checked,
-            files_hashed: check.files_hashed,
-            bytes_hashed: check.bytes_hashed,
+            files_hashed: check.files_hashed + read.files_hashed,
+            bytes_hashed: check.bytes_hashed + read.bytes_hashed,
         }
     }
 }

@@ -109,7 +109,7 @@ pub fn main(args: Args) -> CliResult {
         a.steps.last().unwrap_or(&0)
     );
     println!(
-        "checked {} files against the manifest (sizes), hashed the {} it reads ({} bytes, blake3)",
+        "checked {} files against the manifest: sizes of all, blake3 of the {} it reads ({} bytes)",
         r.files_checked, r.files_hashed, r.bytes_hashed
     );
     println!(
