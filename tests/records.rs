@@ -105,6 +105,58 @@ every = 1
 checkpoint_every = 400
 "#;
 
+/// Melt injected through the floor of a small packed bed on a fluid grid: a
+/// shrunk `cases/bench_injection_quarter.toml` (176 spheres, 8 × 5 cells of
+/// 12 mm; the melt advances every 67 DEM steps). Segments (0,150],
+/// (150,300], (300,400], particles and cells every 100 steps.
+const INJECT: &str = r#"
+name = "inject"
+gravity = [0.0, -9.81, 0.0]
+[domain]
+dimension = 2
+lo = [0.0, 0.0, 0.0]
+hi = [0.096, 0.06, 0.004]
+[[species]]
+name = "crystal"
+density = 3300.0
+diameter = 4e-3
+[[initial.region]]
+kind = "lattice"
+species = "crystal"
+lattice = "hexagonal"
+spacing = 4.1e-3
+first = [2.05e-3, 2.0e-3, 2.0e-3]
+counts = [22, 8, 1]
+jitter = 50e-6
+seed = 2019
+[contact]
+kn = 1000.0
+en = 0.7
+friction = 0.1
+[fluid]
+density = 2650.0
+viscosity = 0.2
+[fluid.grid]
+cells = [8, 5, 1]
+dt = 1e-3
+kernel = "cell"
+outlet = "y_hi"
+[[fluid.grid.inlet]]
+side = "y_lo"
+from = [0.04, 0.0, 0.0]
+to = [0.056, 0.0, 0.0]
+speed = 0.023
+[drag]
+law = "gidaspow"
+[numerics]
+dt = "auto"
+steps_per_contact = 50
+steps = 400
+[output]
+every = 100
+checkpoint_every = 150
+"#;
+
 fn write_scene(dir: &Path, text: &str) -> PathBuf {
     let scene = dir.join("scene-input.toml");
     std::fs::write(&scene, text).unwrap();
@@ -369,5 +421,163 @@ fn run_refuses_a_used_directory_and_leaves_nothing_on_bad_input() {
     let r = mush(&["run", path(&scene), "--out", path(&bad), "--set", "contact.en=2"]);
     assert!(!r.status.success());
     assert!(!bad.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The documented (name, unit) of the fluid table after `step` and `time`.
+const FLUID_COLUMNS: [(&str, &str); 11] = [
+    ("i", "1"),
+    ("j", "1"),
+    ("k", "1"),
+    ("x", "m"),
+    ("y", "m"),
+    ("z", "m"),
+    ("eps_f", "1"),
+    ("u_x", "m/s"),
+    ("u_y", "m/s"),
+    ("u_z", "m/s"),
+    ("p", "Pa"),
+];
+
+fn floats<'a>(rows: &'a read::TableRows, name: &str) -> &'a [f64] {
+    match &rows.column(name).unwrap_or_else(|| panic!("no column {name}")).values {
+        Values::F64(v) => v,
+        other => panic!("{name}: {other:?}"),
+    }
+}
+
+#[test]
+fn a_coupled_run_records_the_melt_verifies_and_resumes_to_the_same_bytes() {
+    let dir = temp_dir("fluid");
+    let scene = write_scene(&dir, INJECT);
+    let whole = dir.join("whole");
+    ok(&["run", path(&scene), "--out", path(&whole)]);
+    ok(&["verify", path(&whole)]);
+    let manifest = Manifest::read(&whole).unwrap();
+    assert!(manifest.complete && manifest.steps == 400);
+    let listed = |prefix: &str| -> Vec<String> {
+        manifest
+            .files
+            .iter()
+            .filter(|f| f.path.starts_with(prefix))
+            .map(|f| f.path.clone())
+            .collect()
+    };
+    assert_eq!(
+        listed("fluid/"),
+        [
+            "fluid/fluid-00000.parquet",
+            "fluid/fluid-00001.parquet",
+            "fluid/fluid-00002.parquet"
+        ]
+    );
+
+    // The fluid table: the documented schema, one row per (recorded step,
+    // cell), finite values, fluid fractions in (0, 1], the inlet's melt.
+    let cells = 8 * 5;
+    let mut steps: Vec<u64> = Vec::new();
+    for name in listed("fluid/") {
+        let rows = read::table(&whole.join(&name)).unwrap();
+        let schema: Vec<(&str, &str)> = rows
+            .columns
+            .iter()
+            .map(|c| (c.name.as_str(), c.unit.as_str()))
+            .collect();
+        assert_eq!(schema, FLUID_COLUMNS, "{name}");
+        assert!(rows.columns.iter().all(|c| !c.nullable));
+        assert_eq!(rows.step.len() % cells, 0);
+        steps.extend(rows.step.iter().step_by(cells));
+        for (column, _) in &FLUID_COLUMNS[3..] {
+            assert!(floats(&rows, column).iter().all(|v| v.is_finite()), "{name}: {column}");
+        }
+        assert!(floats(&rows, "eps_f").iter().all(|&e| e > 0.0 && e <= 1.0));
+        assert!(
+            floats(&rows, "u_z").iter().all(|&u| u == 0.0),
+            "a 2D melt has no z velocity"
+        );
+        assert_eq!(rows.column("k").unwrap().values, Values::U32(vec![0; rows.step.len()]));
+        // Melt rises from the inlet (x = 0.040 to 0.056 m) through the bed.
+        let (x, uy) = (floats(&rows, "x"), floats(&rows, "u_y"));
+        let over_inlet = (0..rows.step.len()).find(|&r| rows.step[r] > 0 && x[r] > 0.04 && x[r] < 0.056);
+        assert!(uy[over_inlet.unwrap()] > 0.0, "{name}");
+    }
+    assert_eq!(steps, [0, 100, 200, 300, 400]);
+
+    // The particle table gains phi and the melt velocity, finite, Φ in [0, 1).
+    let particles = read::table(&whole.join("particles/part-00001.parquet")).unwrap();
+    let extra: Vec<(&str, &str)> = particles.columns[particles.columns.len() - 4..]
+        .iter()
+        .map(|c| (c.name.as_str(), c.unit.as_str()))
+        .collect();
+    assert_eq!(extra, [("phi", "1"), ("uf_x", "m/s"), ("uf_y", "m/s"), ("uf_z", "m/s")]);
+    assert!(floats(&particles, "phi").iter().all(|&p| (0.0..1.0).contains(&p)));
+    assert!(floats(&particles, "phi").iter().any(|&p| p > 0.3), "a packed bed");
+    assert!(floats(&particles, "uf_y").iter().all(|u| u.is_finite()));
+    // … and so does the MCAP frame.
+    let segments = read::log_segments(&whole, &manifest);
+    let frame = read::frame_at(&segments, 200).unwrap().unwrap();
+    assert!(["phi", "uf_x", "uf_y", "uf_z"]
+        .iter()
+        .all(|n| frame.columns.iter().any(|c| c.name == *n)));
+
+    // Summaries: the melt advances before steps 0, 67, 134, … so the states
+    // after steps 1, 68, 135, … report its solves; the others report none.
+    let summaries = read::summaries(&segments).unwrap();
+    assert_eq!(summaries.len(), 401);
+    for (step, s) in &summaries {
+        let fluid_step = *step > 0 && (step - 1) % 67 == 0;
+        assert_eq!(s.fluid_step, Some(fluid_step), "step {step}");
+        assert_eq!(s.pressure_residual.is_some(), fluid_step, "step {step}");
+        if fluid_step {
+            let (momentum, pressure) = (s.momentum_iterations.unwrap(), s.pressure_iterations.unwrap());
+            assert!(
+                pressure > 0 && s.solver_iterations == momentum + pressure,
+                "step {step}: {s:?}"
+            );
+            // The solver's tolerance is a relative residual of 1e-8.
+            assert!(s.pressure_residual.unwrap() <= 1e-8 && s.momentum_residual.unwrap() <= 1e-8);
+            assert!(s.continuity_residual.unwrap().is_finite() && s.cfl.unwrap() > 0.0);
+            assert!(s.clipped_cells.is_some());
+        } else {
+            assert_eq!(s.solver_iterations, 0, "step {step}");
+        }
+    }
+
+    // Stopped after its second segment (the manifest as it was then, the
+    // later files gone, as a SIGKILL would leave it), the run resumes to
+    // the same hashes and the same bytes in every file.
+    let stopped = dir.join("stopped");
+    std::fs::create_dir_all(&stopped).unwrap();
+    let mut partial = manifest.clone();
+    partial
+        .files
+        .retain(|f| !f.path.contains("-00002.") && f.path != "final.state");
+    for f in &partial.files {
+        let to = stopped.join(&f.path);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        std::fs::copy(whole.join(&f.path), to).unwrap();
+    }
+    let at = &summaries[&300];
+    partial.steps = 300;
+    partial.complete = false;
+    partial.final_state_hash = at.state_hash.clone();
+    partial.chain_hash = at.chain_hash.clone();
+    partial.write(&stopped).unwrap();
+    // A half-written fluid segment is what a kill leaves; resume removes it.
+    std::fs::write(stopped.join("fluid/fluid-00002.parquet.partial"), b"PAR1").unwrap();
+    ok(&["verify", path(&stopped)]);
+    ok(&["resume", path(&stopped)]);
+    let after = Manifest::read(&stopped).unwrap();
+    assert_eq!(after.resumed_at, vec![300]);
+    assert_eq!(
+        (&after.final_state_hash, &after.chain_hash),
+        (&manifest.final_state_hash, &manifest.chain_hash)
+    );
+    assert_eq!(
+        after.files, manifest.files,
+        "a resumed coupled run writes the same bytes"
+    );
+    assert_eq!(all_files(&stopped), all_files(&whole));
+    ok(&["verify", path(&stopped)]);
     let _ = std::fs::remove_dir_all(&dir);
 }

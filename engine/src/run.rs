@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::record::fluid::{FluidFields, ParticleSample};
 use crate::record::manifest::{PairInfo, FORMAT};
 use crate::record::{layout, read, BuildInfo, FileEntry, Manifest, RecordError, Recorder, StepRecord, StepSummary};
 use crate::scene::{Scene, SceneError};
@@ -46,7 +47,7 @@ pub struct RunReport {
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64, f64);
 
 /// The entries `--force` may remove from an old run directory.
-const RUN_ENTRIES: [&str; 7] = [
+const RUN_ENTRIES: [&str; 8] = [
     layout::MANIFEST,
     layout::MANIFEST_B3,
     layout::SCENE,
@@ -54,6 +55,7 @@ const RUN_ENTRIES: [&str; 7] = [
     layout::INITIAL_STATE,
     layout::LOG_DIR,
     layout::PARTICLES_DIR,
+    layout::FLUID_DIR,
 ];
 
 /// Make sure `dir` can take a new run: absent or empty, or (with `force`)
@@ -246,7 +248,7 @@ pub fn resume(dir: &Path, threads: Option<usize>, progress: Progress) -> Result<
 /// run's record directories that the manifest does not list.
 fn remove_unlisted(dir: &Path, manifest: &Manifest) -> Result<(), RunError> {
     let listed: std::collections::BTreeSet<&str> = manifest.files.iter().map(|f| f.path.as_str()).collect();
-    for sub in [layout::LOG_DIR, layout::PARTICLES_DIR] {
+    for sub in [layout::LOG_DIR, layout::PARTICLES_DIR, layout::FLUID_DIR] {
         let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
             continue;
         };
@@ -282,13 +284,32 @@ impl Driver {
     /// Record step 0: its summary and frame, and the first checkpoint.
     fn record_start(&mut self, h0: StateHash) -> Result<(), RunError> {
         let summary = StepSummary::of(&self.sim, &h0, &h0);
-        self.recorder.record(&StepRecord {
-            state: self.sim.state(),
-            forces: self.sim.forces(),
-            summary: &summary,
-            particle_fields: &[],
-        })?;
+        self.record(&summary)?;
         self.recorder.checkpoint(self.sim.state())?;
+        Ok(())
+    }
+
+    /// Hand the step just taken to the recorder; in a coupled run, with the
+    /// melt's fields and (on recorded steps) Φ and u_f at the particles.
+    fn record(&mut self, summary: &StepSummary) -> Result<(), RunError> {
+        let state = self.sim.state();
+        let fluid = match (self.sim.fluid_coupling(), &state.fluid) {
+            (Some(coupling), Some(fluid)) => Some(FluidFields { coupling, state: fluid }),
+            _ => None,
+        };
+        let recorded = state.step % self.scene.output.every == 0;
+        let sample = match &fluid {
+            Some(fields) if recorded => Some(ParticleSample::of(fields, &state.particles.position)),
+            _ => None,
+        };
+        let particle_fields = sample.as_ref().map(|s| s.fields());
+        self.recorder.record(&StepRecord {
+            state,
+            forces: self.sim.forces(),
+            summary,
+            particle_fields: particle_fields.as_ref().map_or(&[], |f| f.as_slice()),
+            fluid,
+        })?;
         Ok(())
     }
 
@@ -300,13 +321,8 @@ impl Driver {
             let hash = state.hash();
             self.chain = self.chain.chain(&hash);
             let summary = StepSummary::of(&self.sim, &hash, &self.chain);
-            self.recorder.record(&StepRecord {
-                state,
-                forces: self.sim.forces(),
-                summary: &summary,
-                particle_fields: &[],
-            })?;
-            let step = state.step;
+            self.record(&summary)?;
+            let step = self.sim.state().step;
             if step % every_checkpoint == 0 || step == self.target {
                 self.close_segment(&hash)?;
             }

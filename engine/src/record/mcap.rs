@@ -37,12 +37,29 @@ pub const DTYPE_F64: u8 = 3;
 /// Target uncompressed chunk size (bytes).
 const CHUNK_SIZE: u64 = 4 << 20;
 
-const SUMMARY_SCHEMA: &str = r#"{"title":"mush.StepSummary","type":"object","properties":{
+/// The `/summary` JSON schema, with the fluid solver's fields appended in a
+/// grid-coupled run (a run without a grid keeps the schema it always had).
+macro_rules! summary_schema {
+    ($($extra:literal)?) => {
+        concat!(
+            r#"{"title":"mush.StepSummary","type":"object","properties":{
 "step":{"type":"integer"},"time":{"type":"number","description":"s"},
 "state_hash":{"type":"string"},"chain_hash":{"type":"string"},
 "kinetic_energy":{"type":"number","description":"J"},"rotational_energy":{"type":"number","description":"J"},
 "max_overlap":{"type":"number","description":"m"},"min_gap":{"type":["number","null"],"description":"m"},
-"contacts":{"type":"integer"},"solver_iterations":{"type":"integer"}}}"#;
+"contacts":{"type":"integer"},"solver_iterations":{"type":"integer"}"#,
+            $($extra,)?
+            "}}"
+        )
+    };
+}
+const SUMMARY_SCHEMA: &str = summary_schema!();
+const SUMMARY_SCHEMA_COUPLED: &str = summary_schema!(
+    r#",
+"fluid_step":{"type":"boolean"},"momentum_iterations":{"type":"integer"},"pressure_iterations":{"type":"integer"},
+"momentum_residual":{"type":"number"},"pressure_residual":{"type":"number"},
+"continuity_residual":{"type":"number","description":"1/s"},"cfl":{"type":"number"},"clipped_cells":{"type":"integer"}"#
+);
 
 const SCENE_SCHEMA: &str = r#"{"title":"mush.Scene","type":"object","properties":{
 "toml":{"type":"string"},"scene_hash":{"type":"string"},"build":{"type":"object"}}}"#;
@@ -89,8 +106,9 @@ fn no_metadata() -> BTreeMap<String, String> {
 
 impl EventLog {
     /// Open a segment and write the scene and build at its start (as a
-    /// message and as MCAP metadata records).
-    pub fn create(path: &Path, scene_toml: &str, build: &BuildInfo) -> Result<EventLog, RecordError> {
+    /// message and as MCAP metadata records); `coupled`: the run has a fluid
+    /// grid, and its summaries carry the fluid solver's fields.
+    pub fn create(path: &Path, scene_toml: &str, build: &BuildInfo, coupled: bool) -> Result<EventLog, RecordError> {
         let fail = |e: &dyn std::fmt::Display| RecordError::write(path, e);
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| fail(&e))?;
@@ -117,7 +135,18 @@ impl EventLog {
         };
         let channels = Channels {
             scene: channel(TOPIC_SCENE, Some(("mush.Scene", SCENE_SCHEMA)), "json")?,
-            summary: channel(TOPIC_SUMMARY, Some(("mush.StepSummary", SUMMARY_SCHEMA)), "json")?,
+            summary: channel(
+                TOPIC_SUMMARY,
+                Some((
+                    "mush.StepSummary",
+                    if coupled {
+                        SUMMARY_SCHEMA_COUPLED
+                    } else {
+                        SUMMARY_SCHEMA
+                    },
+                )),
+                "json",
+            )?,
             particles: channel(TOPIC_PARTICLES, None, "mush-frame-v1")?,
             view: channel(TOPIC_VIEW, Some(("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA)), "json")?,
             checkpoint: channel(TOPIC_CHECKPOINT, None, "mush-state-v1")?,
@@ -282,6 +311,55 @@ fn scene_update(state: &State) -> String {
 mod tests {
     use super::*;
     use crate::state::{ParticleState, Vec3};
+
+    fn schema_keys(schema: &str) -> Vec<String> {
+        let v: serde_json::Value = serde_json::from_str(schema).unwrap();
+        v["properties"].as_object().unwrap().keys().cloned().collect()
+    }
+
+    #[test]
+    fn summary_schemas_name_the_fields_a_summary_writes() {
+        let base = schema_keys(SUMMARY_SCHEMA);
+        assert_eq!(base.len(), 10);
+        let coupled = schema_keys(SUMMARY_SCHEMA_COUPLED);
+        assert_eq!(coupled.len(), 18);
+        assert!(base.iter().all(|k| coupled.contains(k)));
+        // A summary after a fluid step writes exactly the coupled keys.
+        let mut s = StepSummary {
+            step: 1,
+            time: 1e-5,
+            state_hash: String::new(),
+            chain_hash: String::new(),
+            kinetic_energy: 0.0,
+            rotational_energy: 0.0,
+            max_overlap: 0.0,
+            min_gap: None,
+            contacts: 0,
+            solver_iterations: 0,
+            fluid_step: None,
+            momentum_iterations: None,
+            pressure_iterations: None,
+            momentum_residual: None,
+            pressure_residual: None,
+            continuity_residual: None,
+            cfl: None,
+            clipped_cells: None,
+        };
+        let keys = |s: &StepSummary| -> Vec<String> {
+            let v = serde_json::to_value(s).unwrap();
+            v.as_object().unwrap().keys().cloned().collect()
+        };
+        assert_eq!(keys(&s), base);
+        s.fluid_step = Some(true);
+        s.momentum_iterations = Some(3);
+        s.pressure_iterations = Some(7);
+        s.momentum_residual = Some(1e-9);
+        s.pressure_residual = Some(1e-9);
+        s.continuity_residual = Some(1e-9);
+        s.cfl = Some(0.01);
+        s.clipped_cells = Some(0);
+        assert_eq!(keys(&s), coupled);
+    }
 
     #[test]
     fn log_time_is_simulated_nanoseconds() {

@@ -1,6 +1,7 @@
 //! Run records: one call per step fans a [`StepRecord`] out to the event log
-//! (`log/run-NNNNN.mcap`), the particle table (`particles/part-NNNNN.parquet`)
-//! and, at every checkpoint, the manifest. The recorder only reads what the
+//! (`log/run-NNNNN.mcap`), the particle table (`particles/part-NNNNN.parquet`),
+//! in a grid-coupled run the fluid table (`fluid/fluid-NNNNN.parquet`), and,
+//! at every checkpoint, the manifest. The recorder only reads what the
 //! step produced; it never changes the simulation.
 //!
 //! A run directory is cut into *segments*: a segment ends at a checkpoint
@@ -11,6 +12,7 @@
 //! last one. The layout is documented in `docs/log-schema.md`.
 
 pub mod columns;
+pub mod fluid;
 pub mod manifest;
 pub mod mcap;
 pub mod parquet;
@@ -48,8 +50,37 @@ pub struct StepSummary {
     pub min_gap: Option<f64>,
     /// Particle–particle and particle–wall contacts.
     pub contacts: u64,
-    /// Iterations of implicit solvers in this step (0: the step has none yet).
+    /// Iterations of implicit solvers in this step. In a run with a fluid
+    /// grid: the fluid step's momentum and pressure CG iterations (0 on steps
+    /// where the melt did not advance) plus the implicit lubrication CG's;
+    /// 0 in a run without a grid.
     pub solver_iterations: u64,
+    // The melt on a grid: absent from the JSON of a run without one, and the
+    // figures of the fluid solve only on steps where the melt advanced.
+    /// Whether the melt advanced at the start of this step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid_step: Option<bool>,
+    /// Momentum CG iterations of the fluid step, summed over components.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub momentum_iterations: Option<u64>,
+    /// Pressure CG iterations of the fluid step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure_iterations: Option<u64>,
+    /// Largest relative residual ‖b − Ax‖/‖b‖ among the momentum solves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub momentum_residual: Option<f64>,
+    /// Relative residual ‖b − Ax‖/‖b‖ of the pressure solve.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure_residual: Option<f64>,
+    /// max |∂ε/∂t + ∇·(ε u)| over cells after the projection (1/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuity_residual: Option<f64>,
+    /// Advective CFL number of the fluid step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cfl: Option<f64>,
+    /// Cells whose Φ was clipped at the packing limit in the fluid step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clipped_cells: Option<u64>,
 }
 
 impl StepSummary {
@@ -58,7 +89,7 @@ impl StepSummary {
         let state = sim.state();
         let energies = sim.energies();
         let s = sim.summary();
-        StepSummary {
+        let mut summary = StepSummary {
             step: state.step,
             time: state.time,
             state_hash: state_hash.to_hex(),
@@ -69,7 +100,30 @@ impl StepSummary {
             min_gap: s.min_gap.is_finite().then_some(s.min_gap),
             contacts: s.contacts as u64,
             solver_iterations: 0,
+            fluid_step: None,
+            momentum_iterations: None,
+            pressure_iterations: None,
+            momentum_residual: None,
+            pressure_residual: None,
+            continuity_residual: None,
+            cfl: None,
+            clipped_cells: None,
+        };
+        if let Some(coupling) = sim.fluid_coupling() {
+            let f = fluid::FluidSummary::of(coupling, state.step);
+            summary.solver_iterations = f.iterations() + u64::from(sim.lubrication_stats().iterations);
+            summary.fluid_step = Some(f.fluid_step);
+            if f.fluid_step {
+                summary.momentum_iterations = Some(f.momentum_iterations);
+                summary.pressure_iterations = Some(f.pressure_iterations);
+                summary.momentum_residual = Some(f.momentum_residual);
+                summary.pressure_residual = Some(f.pressure_residual);
+                summary.continuity_residual = Some(f.continuity_residual);
+                summary.cfl = Some(f.cfl);
+                summary.clipped_cells = Some(f.clipped_cells);
+            }
         }
+        summary
     }
 }
 
@@ -78,12 +132,14 @@ impl StepSummary {
 /// `forces` are the forces applied *during* this step (they moved the
 /// particles from step n−1 to `state`); at step 0 no step has run yet.
 /// `particle_fields` carries extra per-particle quantities (e.g. `phi`, the
-/// fluid velocity at the particle) that become extra columns.
+/// fluid velocity at the particle) that become extra columns; `fluid`, the
+/// melt on its grid in a coupled run, becomes the fluid table.
 pub struct StepRecord<'a> {
     pub state: &'a State,
     pub forces: &'a ForceBreakdown,
     pub summary: &'a StepSummary,
     pub particle_fields: &'a [ParticleField<'a>],
+    pub fluid: Option<fluid::FluidFields<'a>>,
 }
 
 /// What went wrong while recording; names the file.
@@ -119,6 +175,7 @@ pub mod layout {
     pub const INITIAL_STATE: &str = "initial.state";
     pub const LOG_DIR: &str = "log";
     pub const PARTICLES_DIR: &str = "particles";
+    pub const FLUID_DIR: &str = "fluid";
     /// Suffix of a file that is still being written.
     pub const PARTIAL: &str = ".partial";
 
@@ -127,6 +184,9 @@ pub mod layout {
     }
     pub fn particle_segment(index: u32) -> String {
         format!("{PARTICLES_DIR}/part-{index:05}.parquet")
+    }
+    pub fn fluid_segment(index: u32) -> String {
+        format!("{FLUID_DIR}/fluid-{index:05}.parquet")
     }
 }
 
@@ -139,7 +199,10 @@ pub struct Recorder {
     view: bool,
     segment: u32,
     log: Option<mcap::EventLog>,
-    table: Option<parquet::ParticleTable>,
+    table: Option<parquet::SegmentTable>,
+    fluid_table: Option<parquet::SegmentTable>,
+    /// The scene has a fluid grid (the summary schema names its fields).
+    coupled: bool,
     scene_toml: String,
     build: BuildInfo,
     /// Files of closed segments, in order.
@@ -166,6 +229,8 @@ impl Recorder {
             segment,
             log: None,
             table: None,
+            fluid_table: None,
+            coupled: scene.fluid.as_ref().is_some_and(|f| f.grid.is_some()),
             scene_toml: scene.to_toml(),
             build,
             closed,
@@ -179,7 +244,12 @@ impl Recorder {
     fn log(&mut self) -> Result<&mut mcap::EventLog, RecordError> {
         if self.log.is_none() {
             let path = self.dir.join(layout::log_segment(self.segment));
-            self.log = Some(mcap::EventLog::create(&path, &self.scene_toml, &self.build)?);
+            self.log = Some(mcap::EventLog::create(
+                &path,
+                &self.scene_toml,
+                &self.build,
+                self.coupled,
+            )?);
         }
         Ok(self.log.as_mut().expect("just opened"))
     }
@@ -206,12 +276,24 @@ impl Recorder {
         if self.particle_table {
             if self.table.is_none() {
                 let path = self.dir.join(layout::particle_segment(self.segment));
-                self.table = Some(parquet::ParticleTable::create(&path, &columns)?);
+                self.table = Some(parquet::SegmentTable::create(&path, &columns)?);
             }
             self.table
                 .as_mut()
                 .expect("just opened")
                 .append(step, r.state.time, &columns)?;
+        }
+        if let Some(fields) = &r.fluid {
+            let cells = fluid::cell_columns(fields);
+            if self.fluid_table.is_none() {
+                let path = self.dir.join(layout::fluid_segment(self.segment));
+                let table = parquet::SegmentTable::create_with_dictionary(&path, &cells, &fluid::DICTIONARY_COLUMNS)?;
+                self.fluid_table = Some(table);
+            }
+            self.fluid_table
+                .as_mut()
+                .expect("just opened")
+                .append(step, r.state.time, &cells)?;
         }
         Ok(())
     }
@@ -229,7 +311,7 @@ impl Recorder {
             let path = log.finish()?;
             self.closed.push(FileEntry::of(&self.dir, &path)?);
         }
-        if let Some(table) = self.table.take() {
+        for table in [self.table.take(), self.fluid_table.take()].into_iter().flatten() {
             let path = table.finish()?;
             self.closed.push(FileEntry::of(&self.dir, &path)?);
         }

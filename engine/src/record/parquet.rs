@@ -1,8 +1,10 @@
-//! The particle table: one Parquet file per segment, one row per (step,
-//! particle). zstd level 1, statistics per page, dictionary encoding only for
-//! the integer columns (on floats it was slower for no gain). A file is
-//! written as `<name>.partial` and renamed when closed, so a file with its
-//! final name is always whole.
+//! The Parquet tables of a segment: the particle table, one row per (step,
+//! particle), and in grid-coupled runs the fluid table, one row per (step,
+//! cell). zstd level 1, statistics per page, dictionary encoding only for the
+//! columns each table names (the particles' integer columns: on their floats
+//! it was slower for no gain; the cells' indices and centres, which repeat
+//! every recorded step). A file is written as `<name>.partial` and renamed
+//! when closed, so a file with its final name is always whole.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -22,7 +24,7 @@ use super::{layout, RecordError};
 /// tens of MB at most.
 const ROW_GROUP_ROWS: usize = 1 << 20;
 
-pub struct ParticleTable {
+pub struct SegmentTable {
     writer: ArrowWriter<File>,
     schema: Arc<Schema>,
     partial: PathBuf,
@@ -37,9 +39,20 @@ fn data_type(values: &Values) -> DataType {
     }
 }
 
-impl ParticleTable {
-    /// Open a segment whose schema is `step`, `time`, then `columns`.
-    pub fn create(path: &Path, columns: &[Column]) -> Result<ParticleTable, RecordError> {
+impl SegmentTable {
+    /// Open a particle-table segment whose schema is `step`, `time`, then
+    /// `columns`.
+    pub fn create(path: &Path, columns: &[Column]) -> Result<SegmentTable, RecordError> {
+        SegmentTable::create_with_dictionary(path, columns, &["step", "id", "species"])
+    }
+
+    /// Open a segment whose schema is `step`, `time`, then `columns`, with
+    /// dictionary encoding on the `dictionary` columns only.
+    pub fn create_with_dictionary(
+        path: &Path,
+        columns: &[Column],
+        dictionary: &[&str],
+    ) -> Result<SegmentTable, RecordError> {
         let fail = |e: &dyn std::fmt::Display| RecordError::write(path, e);
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| fail(&e))?;
@@ -59,13 +72,13 @@ impl ParticleTable {
             .set_statistics_enabled(EnabledStatistics::Page)
             .set_dictionary_enabled(false)
             .set_max_row_group_row_count(Some(ROW_GROUP_ROWS));
-        for name in ["step", "id", "species"] {
+        for &name in dictionary {
             props = props.set_column_dictionary_enabled(ColumnPath::from(name), true);
         }
         let partial = PathBuf::from(format!("{}{}", path.display(), layout::PARTIAL));
         let file = File::create(&partial).map_err(|e| fail(&e))?;
         let writer = ArrowWriter::try_new(file, Arc::clone(&schema), Some(props.build())).map_err(|e| fail(&e))?;
-        Ok(ParticleTable {
+        Ok(SegmentTable {
             writer,
             schema,
             partial,
@@ -84,7 +97,7 @@ impl ParticleTable {
         });
         let n = n.unwrap_or(0);
         if columns.len() + 2 != self.schema.fields().len() {
-            return Err(fail(&"the particle columns changed within a run"));
+            return Err(fail(&"the table's columns changed within a run"));
         }
         let mut arrays: Vec<ArrayRef> = vec![
             Arc::new(UInt64Array::from(vec![step; n])),

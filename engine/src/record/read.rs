@@ -135,6 +135,106 @@ pub fn frame_at(segments: &[PathBuf], step: u64) -> Result<Option<Frame>, Record
     Ok(None)
 }
 
+/// One column of a recorded Parquet table, as read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableColumn {
+    pub name: String,
+    /// The `unit` of the field metadata ("" if none).
+    pub unit: String,
+    pub nullable: bool,
+    /// Float nulls (a force kind not modelled) read as NaN.
+    pub values: Values,
+}
+
+/// A whole segment table (`particles/` or `fluid/`): `step`, `time` and
+/// the other columns in schema order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableRows {
+    pub step: Vec<u64>,
+    pub time: Vec<f64>,
+    pub columns: Vec<TableColumn>,
+}
+
+impl TableRows {
+    pub fn column(&self, name: &str) -> Option<&TableColumn> {
+        self.columns.iter().find(|c| c.name == name)
+    }
+}
+
+/// Read a segment table written by the recorder.
+pub fn table(path: &Path) -> Result<TableRows, RecordError> {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{Float64Type, UInt16Type, UInt32Type, UInt64Type};
+    use arrow_array::RecordBatchReader;
+    use arrow_schema::DataType;
+    let fail = |e: &dyn std::fmt::Display| RecordError::read(path, e);
+    let file = std::fs::File::open(path).map_err(|e| fail(&e))?;
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .and_then(|b| b.build())
+        .map_err(|e| fail(&e))?;
+    let schema = reader.schema();
+    let fields = schema.fields();
+    if fields.len() < 2 || fields[0].name() != "step" || fields[1].name() != "time" {
+        return Err(fail(&"the table does not start with the columns step and time"));
+    }
+    let mut rows = TableRows {
+        step: Vec::new(),
+        time: Vec::new(),
+        columns: fields[2..]
+            .iter()
+            .map(|f| TableColumn {
+                name: f.name().clone(),
+                unit: f.metadata().get("unit").cloned().unwrap_or_default(),
+                nullable: f.is_nullable(),
+                values: match f.data_type() {
+                    DataType::UInt16 => Values::U16(Vec::new()),
+                    DataType::UInt32 => Values::U32(Vec::new()),
+                    _ => Values::F64(Vec::new()),
+                },
+            })
+            .collect(),
+    };
+    for batch in reader {
+        let batch = batch.map_err(|e| fail(&e))?;
+        let wrong = |name: &str| fail(&format!("column {name} has an unexpected type"));
+        let step = batch
+            .column(0)
+            .as_primitive_opt::<UInt64Type>()
+            .ok_or_else(|| wrong("step"))?;
+        rows.step.extend(step.values().iter());
+        let time = batch
+            .column(1)
+            .as_primitive_opt::<Float64Type>()
+            .ok_or_else(|| wrong("time"))?;
+        rows.time.extend(time.values().iter());
+        for (k, column) in rows.columns.iter_mut().enumerate() {
+            let array = batch.column(k + 2);
+            match &mut column.values {
+                Values::U16(v) => {
+                    let a = array
+                        .as_primitive_opt::<UInt16Type>()
+                        .ok_or_else(|| wrong(&column.name))?;
+                    v.extend(a.values().iter());
+                }
+                Values::U32(v) => {
+                    let a = array
+                        .as_primitive_opt::<UInt32Type>()
+                        .ok_or_else(|| wrong(&column.name))?;
+                    v.extend(a.values().iter());
+                }
+                Values::F64(v) => {
+                    let a = array
+                        .as_primitive_opt::<Float64Type>()
+                        .ok_or_else(|| wrong(&column.name))?;
+                    v.extend(a.iter().map(|x| x.unwrap_or(f64::NAN)));
+                }
+                Values::Missing => unreachable!("columns are read as values"),
+            }
+        }
+    }
+    Ok(rows)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
