@@ -27,6 +27,9 @@ pub enum What {
     Fluid(super::bench_fluid::FluidArgs),
     /// Cost of the melt forces over the DEM core (lubrication off must cost nothing).
     Melt(super::bench_melt::MeltArgs),
+    /// The coupled injection benchmark at 1×, 4× and 16× the crystals:
+    /// wall seconds per simulated second and the fluid's share.
+    Coupled(super::bench_coupled::CoupledArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -51,6 +54,7 @@ pub fn main(args: Args) -> CliResult {
         What::Record(a) => super::bench_record::record(a),
         What::Fluid(a) => super::bench_fluid::fluid(a),
         What::Melt(a) => super::bench_melt::melt(a),
+        What::Coupled(a) => super::bench_coupled::coupled(a),
     }
 }
 

@@ -2,6 +2,7 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod bench_coupled;
 pub mod bench_fluid;
 pub mod bench_melt;
 pub mod bench_record;
