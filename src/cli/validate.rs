@@ -2,6 +2,8 @@
 //! melt-force validations, print measured vs expected with the error, and
 //! fail (exit code 1) when any misses its tolerance.
 
+use std::path::Path;
+
 use mush_engine::validate::{self, bounce, tradeoff, Check};
 
 use super::CliResult;
@@ -20,9 +22,15 @@ pub struct Args {
     #[arg(long)]
     pub tradeoff: bool,
     /// Write the --tradeoff table into this Markdown file, between the
-    /// `<!-- tradeoff:begin -->` and `<!-- tradeoff:end -->` markers.
+    /// `<!-- tradeoff:begin -->` and `<!-- tradeoff:end -->` markers, and its
+    /// plots beside it (figures/validation/tradeoff.svg and tradeoff_wall.svg
+    /// under the file's directory, unless --plot says where).
     #[arg(long)]
     pub write: Option<std::path::PathBuf>,
+    /// With --tradeoff: write the error-vs-dt plot here (SVG) and the
+    /// error-vs-wall-time plot beside it (`_wall` added to the name).
+    #[arg(long)]
+    pub plot: Option<std::path::PathBuf>,
     /// Calibrate the bounce roughness h_min/(R1+R2): golden-section search for
     /// the value that minimises the largest |e/e_dry − exp(−35/St)| over St ≥ 20.
     #[arg(long)]
@@ -62,7 +70,7 @@ pub fn main(args: Args) -> CliResult {
         return Ok(());
     }
     if args.tradeoff {
-        return print_tradeoff(args.json, args.write.as_deref());
+        return print_tradeoff(args.json, args.write.as_deref(), args.plot.as_deref());
     }
     let chosen: Vec<&validate::Validation> = match &args.name {
         Some(name) => vec![validate::find(name).ok_or_else(|| {
@@ -114,31 +122,44 @@ fn print_check(c: &Check) {
     );
 }
 
-fn print_tradeoff(json: bool, write: Option<&std::path::Path>) -> CliResult {
+fn print_tradeoff(json: bool, write: Option<&Path>, plot: Option<&Path>) -> CliResult {
     let rows = tradeoff::table()?;
     if json {
         println!("{}", serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?);
         return Ok(());
     }
     let mut md = String::from(
-        "| scene | integrator | dt (s) | steps | error | wall (s) | note |\n|---|---|---|---|---|---|---|\n",
+        "| scene | integrator | dt (s) | steps | error | vs fit | wall (s), median of 3 | note |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in &rows {
-        let error = match r.error {
-            Some(e) => format!("{e:.3e}"),
-            None => "refused".into(),
+        let (error, note) = match r.error {
+            Some(e) => (format!("{e:.3e}"), r.note.clone()),
+            None => {
+                let what = if r.note.contains("exceeds") {
+                    "refused"
+                } else {
+                    "failed"
+                };
+                (what.to_string(), r.note.split(';').next().unwrap_or("").to_string())
+            }
         };
-        let note = if r.error.is_none() {
-            r.note.split(';').next().unwrap_or("").to_string()
-        } else {
-            r.note.clone()
-        };
+        let fit = r.fit_error.map(|e| format!("{e:.4}")).unwrap_or_else(|| "–".into());
         md.push_str(&format!(
-            "| {} | {} | {:.3e} | {} | {} | {:.3} | {} |\n",
-            r.scene, r.integrator, r.dt, r.steps, error, r.wall_seconds, note
+            "| {} | {} | {:.3e} | {} | {} | {} | {:.4} | {} |\n",
+            r.scene, r.integrator, r.dt, r.steps, error, fit, r.wall_seconds, note
         ));
     }
     print!("{md}");
+    let plot = plot.map(Path::to_path_buf).or_else(|| {
+        write.map(|md| {
+            md.parent()
+                .unwrap_or(Path::new("."))
+                .join("figures/validation/tradeoff.svg")
+        })
+    });
+    if let Some(path) = &plot {
+        write_tradeoff_plots(&rows, path)?;
+    }
     if let Some(path) = write {
         let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let (begin, end) = ("<!-- tradeoff:begin -->", "<!-- tradeoff:end -->");
@@ -147,6 +168,104 @@ fn print_tradeoff(json: bool, write: Option<&std::path::Path>) -> CliResult {
         };
         let updated = format!("{}{begin}\n{md}{}", &text[..a], &text[b..]);
         std::fs::write(path, updated).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Two log–log figures of the trade: error vs dt (at `path`) and error vs
+/// median wall time (beside it, `_wall` added to the stem). One colour per
+/// integrator, one line style per scene; refused runs are not drawn.
+fn write_tradeoff_plots(rows: &[tradeoff::Row], path: &Path) -> CliResult {
+    use mush_analysis::plots::{Axis, Color, Mark, Series, XyChart};
+    let colour = |scheme: &str| match scheme {
+        "explicit" => Color::RED,
+        "pairwise_implicit" => Color::BLUE,
+        _ => Color::GREEN,
+    };
+    let mut scenes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !scenes.contains(&r.scene.as_str()) {
+            scenes.push(&r.scene);
+        }
+    }
+    let ran: Vec<&tradeoff::Row> = rows.iter().filter(|r| r.error.is_some_and(|e| e > 0.0)).collect();
+    if ran.is_empty() {
+        return Err("the trade-off table has no run to plot".into());
+    }
+    let decade_range = |values: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = values.fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        (10f64.powf(lo.log10().floor()), 10f64.powf(hi.log10().ceil()))
+    };
+    let (e_lo, e_hi) = decade_range(&mut ran.iter().map(|r| r.error.unwrap_or(1.0)));
+    let figures: [(&str, &str, &str, fn(&tradeoff::Row) -> f64); 2] = [
+        ("Lubrication integrators: error vs dt", "dt (s)", "", |r| r.dt),
+        (
+            "Lubrication integrators: error vs wall time",
+            "wall time per run, median of 3 (s)",
+            "_wall",
+            |r| r.wall_seconds.max(1e-5),
+        ),
+    ];
+    // Short legend names; the pairwise line is drawn wide under the others
+    // because on a single film it gives the same numbers as CG.
+    let short_scene = |scene: &str| {
+        scene
+            .replace("squeeze sphere–wall", "squeeze")
+            .replace("bounce St = ", "bounce St")
+    };
+    let short_scheme = |scheme: &str| match scheme {
+        "explicit" => ("explicit", 1.5),
+        "pairwise_implicit" => ("pairwise", 4.0),
+        _ => ("CG", 1.5),
+    };
+    for (title, x_label, suffix, x_of) in figures {
+        let (x_lo, x_hi) = decade_range(&mut ran.iter().map(|r| x_of(r)));
+        let mut chart = XyChart::new(title, Axis::log(x_label, x_lo, x_hi), Axis::log("error", e_lo, e_hi));
+        chart.width = 900.0;
+        for (k, scene) in scenes.iter().enumerate() {
+            for scheme in ["pairwise_implicit", "explicit", "conjugate_gradient"] {
+                // Joined in order of dt in both figures.
+                let mut runs: Vec<&&tradeoff::Row> = ran
+                    .iter()
+                    .filter(|r| r.scene == *scene && r.integrator == scheme)
+                    .collect();
+                if runs.is_empty() {
+                    continue;
+                }
+                runs.sort_by(|a, b| a.dt.total_cmp(&b.dt));
+                let points: Vec<(f64, f64)> = runs.iter().map(|r| (x_of(r), r.error.unwrap_or(f64::NAN))).collect();
+                let (name, width) = short_scheme(scheme);
+                chart.series.push(Series {
+                    label: Some(format!("{}, {name}", short_scene(scene))),
+                    points: points.clone(),
+                    color: colour(scheme),
+                    mark: Mark::Line {
+                        width,
+                        dashed: k % 2 == 1,
+                    },
+                });
+                chart.series.push(Series {
+                    label: None,
+                    points,
+                    color: colour(scheme),
+                    mark: Mark::Points { radius: 3.0 },
+                });
+            }
+        }
+        let file = match suffix {
+            "" => path.to_path_buf(),
+            _ => {
+                let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("tradeoff");
+                path.with_file_name(format!("{stem}{suffix}.svg"))
+            }
+        };
+        if let Some(dir) = file.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+        chart
+            .write(&file)
+            .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+        println!("wrote {}", file.display());
     }
     Ok(())
 }
