@@ -579,5 +579,15 @@ fn a_coupled_run_records_the_melt_verifies_and_resumes_to_the_same_bytes() {
     );
     assert_eq!(all_files(&stopped), all_files(&whole));
     ok(&["verify", path(&stopped)]);
+
+    // One flipped byte in a fluid table fails verify, naming the file.
+    let name = "fluid/fluid-00001.parquet";
+    let mut bytes = std::fs::read(stopped.join(name)).unwrap();
+    let at = bytes.len() / 2;
+    bytes[at] ^= 0x01;
+    std::fs::write(stopped.join(name), &bytes).unwrap();
+    let out = mush(&["verify", path(&stopped)]);
+    assert!(!out.status.success(), "verify passed with a flipped byte in {name}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains(name));
     let _ = std::fs::remove_dir_all(&dir);
 }
