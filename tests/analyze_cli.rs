@@ -2,7 +2,8 @@
 //! plots for groups chosen by ids, by a box and by the k nearest; identical bytes when the same
 //! group is analysed twice; one clear sentence, a non-zero exit and no output directory for bad
 //! input and for damaged run files; and the analysis' recomputation of the fluid forces from the
-//! recorded state against the forces the engine recorded in the same steps.
+//! recorded state against the forces the engine recorded in the same steps, and in a run with a
+//! fluid grid Φ and u_f at the particles from the recorded fluid table against the engine's.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -529,4 +530,68 @@ fn recomputed_fluid_forces_match_the_engines_recorded_forces() {
     assert_eq!(check2.buoyancy.identical, check2.buoyancy.compared);
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&dir2);
+}
+
+/// `MELT` with the melt solved on an 8 × 6 grid (5 mm cells, cell kernel), the fluid advancing
+/// every 10 DEM steps; no imposed melt velocity (the grid computes u_f).
+fn grid_scene(steps: u64) -> String {
+    MELT.replace(
+        "velocity = [0.001, 0.002, 0.0]\n",
+        "[fluid.grid]\ncells = [8, 6, 1]\nevery = 10\n",
+    )
+    .replace("fluid_fraction = 0.8\n", "")
+    .replace("steps = 400", &format!("steps = {steps}"))
+    .replace("every = 10\ncheckpoint_every", "every = 1\ncheckpoint_every")
+}
+
+#[test]
+fn phi_and_drag_recomputed_from_the_fluid_table_match_the_engines_in_a_grid_run() {
+    let dir = temp_dir("grid");
+    let run = record(&dir, &grid_scene(120));
+    let run = Run::open(&run).unwrap();
+    assert!(!run.fluid_files.is_empty());
+    // Φ and u_f: the analysis' Φ at each particle (metrics.rs, from the recorded `phi`) and the
+    // recorded `uf_*`, against 1 − ε_f and u of the particle's cell in the fluid table — the
+    // engine's cell kernel applied by the analysis to the recorded fields: the same bits.
+    let g = mush_analysis::crosscheck::check_grid_fields(&run, 0, 120).unwrap();
+    let n = run.manifest.particles as usize;
+    println!(
+        "grid: {n} particles, {} steps: Φ {}/{} identical (max rel {:.1e}); u_f {}/{} identical (max rel {:.1e})",
+        g.steps.len(),
+        g.phi.identical,
+        g.phi.compared,
+        g.phi.max_relative,
+        g.fluid_velocity.identical,
+        g.fluid_velocity.compared,
+        g.fluid_velocity.max_relative
+    );
+    assert_eq!(g.phi.compared, 121 * n);
+    assert_eq!(g.phi.identical, g.phi.compared, "{:?}", g.phi);
+    assert_eq!(g.recorded_phi.identical, g.recorded_phi.compared);
+    assert_eq!(
+        g.fluid_velocity.identical, g.fluid_velocity.compared,
+        "{:?}",
+        g.fluid_velocity
+    );
+    // Not vacuous: the melt moves and Φ differs between cells.
+    let (table, _) = read_particles(&run, &["phi", "uf_y"], &[], &[120]).unwrap();
+    let phi = table.f64("phi").unwrap();
+    assert!(phi.iter().any(|&p| p != phi[0]), "Φ is uniform");
+    assert!(
+        table.f64("uf_y").unwrap().iter().any(|&u| u != 0.0),
+        "the melt is at rest"
+    );
+
+    // Drag with the grid's ε_f and u_f in the cell of x_{n−1}, from the fluid table of step n.
+    let check = check_fluid_forces(&run, 0, 120).unwrap();
+    println!(
+        "grid: drag {}/{} identical (max rel {:.1e})",
+        check.drag.identical, check.drag.compared, check.drag.max_relative
+    );
+    assert_eq!(check.drag_skipped, None);
+    assert!(check.buoyancy_skipped.is_some());
+    assert_eq!(check.drag.compared, 120 * n);
+    assert!(check.drag.max_relative <= 4e-15, "{:?}", check.drag);
+    assert_eq!(check.drag.identical, check.drag.compared, "{:?}", check.drag);
+    let _ = std::fs::remove_dir_all(&dir);
 }

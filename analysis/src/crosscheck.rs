@@ -1,22 +1,33 @@
-//! The cross-check of the analysis against the engine: the fluid forces recomputed from the
-//! recorded state alone ([`crate::fluid_forces`], [`crate::metrics`]) against the per-particle
-//! forces the engine recorded for the same steps (`f_buoyancy_*`, `f_drag_*`).
+//! The cross-check of the analysis against the engine: the fluid forces and the melt at the
+//! particles recomputed from the recorded state alone ([`crate::fluid_forces`],
+//! [`crate::metrics`], the fluid table) against what the engine recorded for the same steps
+//! (`f_buoyancy_*`, `f_drag_*`, `phi`, `uf_*`).
 //!
 //! * **buoyancy** at every recorded step n ≥ 1: −ρ_f V_p g from the recorded radius, the scene's
-//!   ρ_f and g (a melt without a grid);
+//!   ρ_f and g — in a melt without a grid; with a grid it is −V_p ∇p with the grid's gradient at
+//!   the particle, which is not recorded, and is not compared;
 //! * **drag** at step n from the state of step n − 1 (the recorded forces are those that moved
-//!   the particles from n − 1 to n): c(|s|) s, s = u_f − v_{n−1}, with the scene's drag law and
-//!   fluid fraction. This is exactly what the engine applies with `drag.integrator = "explicit"`,
-//!   and `lubrication.integrator` then leaves the drag alone (the implicit films correct only an
-//!   implicit or exponential drag), so the two must agree to rounding; the other drag
-//!   integrators use the end-of-step velocity and are not compared. Needs consecutive recorded
-//!   steps (`output.every = 1`);
+//!   the particles from n − 1 to n): c(|s|) s, s = u_f − v_{n−1}, with the scene's drag law.
+//!   Without a grid u_f and ε_f are the scene's constants; with a grid they are the fluid table's
+//!   fields at step n (the melt's fields during step n: a fluid step happens at the start of a
+//!   DEM step, so the fields after step n are those step n used) in the cell holding x_{n−1}
+//!   (cell kernel). This is exactly what the engine applies with `drag.integrator = "explicit"`,
+//!   and the implicit lubrication schemes leave an explicit drag alone, so the two must agree to
+//!   rounding; the other drag integrators use the end-of-step velocity and are not compared.
+//!   Needs consecutive recorded steps (`output.every = 1`);
 //! * **v_f**: the analysis' v_f = |v_i − u_f| at step n − 1 ([`crate::metrics::particle_metrics`])
-//!   against the engine's slip speed, |F_drag(n)|/c.
+//!   against the engine's slip speed, |F_drag(n)|/c (runs without a grid);
+//! * **Φ and u_f** ([`check_grid_fields`], runs with a grid and the cell kernel): the analysis' Φ
+//!   at each particle (what [`crate::metrics`] uses) and u_f, against Φ = 1 − ε_f and u_f of the
+//!   fluid table's cell holding the particle — the engine's kernel applied by the analysis to
+//!   the recorded fields.
 
 use crate::fluid_forces::{explicit_drag, hydrostatic_buoyancy, particle_drag_coefficient, DragInput, DragLaw};
-use crate::load::{frames_of, read_particles, LoadError, Run, Table, FRAME_COLUMNS, OPTIONAL_FRAME_COLUMNS};
+use crate::load::{
+    frames_of, read_fluid, read_particles, LoadError, Run, Table, FRAME_COLUMNS, OPTIONAL_FRAME_COLUMNS,
+};
 use crate::metrics::{particle_metrics, MetricParams};
+use crate::scene::SceneInfo;
 
 /// Why a comparison cannot be made.
 #[derive(Debug, thiserror::Error)]
@@ -25,8 +36,10 @@ pub enum CrossCheckError {
     Load(#[from] LoadError),
     #[error("the run's scene has no melt ([fluid]): there are no fluid forces to compare")]
     NoMelt,
-    #[error("the run's scene solves the melt on a grid: buoyancy is −V_p ∇p there, which the record does not hold")]
-    Grid,
+    #[error("the run's scene has no fluid grid: there is no recorded Φ or u_f at the particles to compare")]
+    NoGrid,
+    #[error("the run's fluid grid uses the {0:?} kernel; the analysis mirrors only the \"cell\" kernel")]
+    Kernel(String),
     #[error("no recorded step n ≥ 1 lies between {from} and {to}")]
     NoSteps { from: u64, to: u64 },
 }
@@ -73,6 +86,124 @@ pub struct ForceCheck {
     pub slip: Agreement,
     /// Why the drag was not compared (None when it was).
     pub drag_skipped: Option<String>,
+    /// Why the buoyancy was not compared (None when it was).
+    pub buoyancy_skipped: Option<String>,
+}
+
+/// The melt's fields of the fluid table, per recorded step: ε_f and u per cell.
+struct FluidFields {
+    steps: Vec<u64>,
+    cells: usize,
+    eps_f: Vec<f64>,
+    velocity: [Vec<f64>; 3],
+}
+
+impl FluidFields {
+    fn read(run: &Run, wanted: &[u64]) -> Result<FluidFields, LoadError> {
+        let (table, _) = read_fluid(run, &["eps_f", "u_x", "u_y", "u_z"], wanted)?;
+        let grid = run.scene.grid.as_ref().expect("a grid run");
+        let bad = |reason: String| LoadError::BadTable {
+            path: run.dir.join("fluid"),
+            reason,
+        };
+        let column = |name: &str| {
+            table
+                .f64(name)
+                .map(<[f64]>::to_vec)
+                .ok_or_else(|| bad(format!("column `{name}` is missing or not f64")))
+        };
+        let mut steps = table.step.clone();
+        steps.dedup();
+        let cells = grid.cells.iter().product::<usize>();
+        if table.step.len() != steps.len() * cells {
+            return Err(bad(format!(
+                "it has {} rows for {} steps of {cells} cells",
+                table.step.len(),
+                steps.len()
+            )));
+        }
+        Ok(FluidFields {
+            steps,
+            cells,
+            eps_f: column("eps_f")?,
+            velocity: [column("u_x")?, column("u_y")?, column("u_z")?],
+        })
+    }
+
+    /// (ε_f, u_f) of the cell holding `x` at `step` (cell kernel).
+    fn at(&self, scene: &SceneInfo, step: u64, x: [f64; 3]) -> Option<(f64, [f64; 3])> {
+        let grid = scene.grid.as_ref()?;
+        let k = self.steps.binary_search(&step).ok()?;
+        let m: [usize; 3] = std::array::from_fn(|a| {
+            if a < scene.dimension as usize {
+                grid.cell_of(a, x[a], scene.domain_lo[a], scene.domain_hi[a])
+            } else {
+                0
+            }
+        });
+        let c = k * self.cells + (m[2] * grid.cells[1] + m[1]) * grid.cells[0] + m[0];
+        Some((self.eps_f[c], std::array::from_fn(|a| self.velocity[a][c])))
+    }
+}
+
+/// The result of [`check_grid_fields`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridCheck {
+    pub steps: Vec<u64>,
+    /// The analysis' Φ at each particle against 1 − ε_f of its cell, and the recorded `phi`
+    /// against the same.
+    pub phi: Agreement,
+    pub recorded_phi: Agreement,
+    /// The recorded `uf_*` against u of the particle's cell.
+    pub fluid_velocity: Agreement,
+}
+
+/// Compares Φ and u_f at every particle of the recorded steps between `from` and `to` with the
+/// fluid table's fields in the particle's cell.
+pub fn check_grid_fields(run: &Run, from: u64, to: u64) -> Result<GridCheck, CrossCheckError> {
+    let scene = &run.scene;
+    let grid = scene.grid.as_ref().ok_or(CrossCheckError::NoGrid)?;
+    if grid.kernel != "cell" {
+        return Err(CrossCheckError::Kernel(grid.kernel.clone()));
+    }
+    let steps: Vec<u64> = run
+        .recorded_steps()
+        .into_iter()
+        .filter(|&s| s >= from && s <= to)
+        .collect();
+    if steps.is_empty() {
+        return Err(CrossCheckError::NoSteps { from, to });
+    }
+    let (table, _) = read_particles(run, &FRAME_COLUMNS, &OPTIONAL_FRAME_COLUMNS, &steps)?;
+    let frames = frames_of(run, &table)?;
+    let fields = FluidFields::read(run, &steps)?;
+    let params = MetricParams::default();
+    let mut check = GridCheck {
+        steps: steps.clone(),
+        phi: Agreement::default(),
+        recorded_phi: Agreement::default(),
+        fluid_velocity: Agreement::default(),
+    };
+    for f in &frames {
+        let (Some(phi), Some(uf)) = (&f.phi, &f.fluid_velocity) else {
+            return Err(CrossCheckError::Load(LoadError::BadTable {
+                path: run.dir.join("particles"),
+                reason: "the run has a fluid grid but its particle table has no `phi`, `uf_*` columns".into(),
+            }));
+        };
+        let all: Vec<usize> = (0..f.id.len()).collect();
+        let metrics = particle_metrics(f, scene, &params, &all);
+        for (p, m) in metrics.iter().enumerate() {
+            let Some((eps, u)) = fields.at(scene, f.step, f.position[p]) else {
+                continue;
+            };
+            let expected = 1.0 - eps;
+            check.phi.add([m.phi, 0.0, 0.0], [expected, 0.0, 0.0]);
+            check.recorded_phi.add([phi[p], 0.0, 0.0], [expected, 0.0, 0.0]);
+            check.fluid_velocity.add(uf[p], u);
+        }
+    }
+    Ok(check)
 }
 
 fn columns3<'a>(table: &'a Table, prefix: &str) -> Result<[&'a [f64]; 3], String> {
@@ -89,9 +220,11 @@ fn columns3<'a>(table: &'a Table, prefix: &str) -> Result<[&'a [f64]; 3], String
 pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, CrossCheckError> {
     let scene = &run.scene;
     let melt = scene.melt.ok_or(CrossCheckError::NoMelt)?;
-    if melt.has_grid {
-        return Err(CrossCheckError::Grid);
-    }
+    let buoyancy_skipped = melt.has_grid.then(|| {
+        "the run solves the melt on a grid: buoyancy is −V_p ∇p with the grid's ∇p at the particle, which is not \
+         recorded"
+            .to_string()
+    });
     let recorded = run.recorded_steps();
     let buoyancy_steps: Vec<u64> = recorded
         .iter()
@@ -115,6 +248,12 @@ pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, C
             None
         }
     };
+    if let Some(grid) = scene.grid.as_ref().filter(|g| g.kernel != "cell") {
+        drag_skipped = Some(format!(
+            "the fluid grid uses the {:?} kernel; the analysis mirrors only the \"cell\" kernel",
+            grid.kernel
+        ));
+    }
     if !drag.enabled {
         drag_skipped = Some("the scene's drag is disabled".into());
     } else if drag.integrator != "explicit" {
@@ -170,8 +309,12 @@ pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, C
     let frame_at = |step: u64| frames.binary_search_by_key(&step, |f| f.step).ok();
     let recorded_at = |columns: &[&[f64]; 3], k: usize| [columns[0][k], columns[1][k], columns[2][k]];
 
+    let fields = match (&scene.grid, drag_steps.is_empty()) {
+        (Some(_), false) => Some(FluidFields::read(run, &drag_steps)?),
+        _ => None,
+    };
     let mut buoyancy = Agreement::default();
-    for &step in &buoyancy_steps {
+    for &step in buoyancy_steps.iter().filter(|_| buoyancy_skipped.is_none()) {
         let Some(i) = frame_at(step) else { continue };
         for (p, &radius) in frames[i].radius.iter().enumerate() {
             let engine = recorded_at(&buoyancy_columns, offsets[i] + p);
@@ -200,13 +343,18 @@ pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, C
                     continue;
                 };
                 let v = f0.velocity[p];
-                let s = [
-                    melt.velocity[0] - v[0],
-                    melt.velocity[1] - v[1],
-                    melt.velocity[2] - v[2],
-                ];
+                // The melt the particle saw during step n: the fields of step n in the cell of
+                // x_{n−1} with a grid, else the scene's constants.
+                let (eps, u) = match &fields {
+                    Some(fields) => match fields.at(scene, step, f0.position[p]) {
+                        Some(at) => at,
+                        None => continue,
+                    },
+                    None => (drag.fluid_fraction, melt.velocity),
+                };
+                let s = [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
                 let engine = recorded_at(&drag_columns, offsets[now] + q);
-                let ours = explicit_drag(law, f0.radius[p], drag.fluid_fraction, melt.viscosity, melt.density, s);
+                let ours = explicit_drag(law, f0.radius[p], eps, melt.viscosity, melt.density, s);
                 drag_agreement.add(ours, engine);
                 // The engine's slip speed from its drag: |F| / c, c at the analysis' v_f.
                 let v_f = m.v_f;
@@ -214,13 +362,15 @@ pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, C
                     law,
                     &DragInput {
                         diameter: 2.0 * f0.radius[p],
-                        fluid_fraction: drag.fluid_fraction,
+                        fluid_fraction: eps,
                         viscosity: melt.viscosity,
                         fluid_density: melt.density,
                         slip_speed: v_f,
                     },
                 );
-                if c > 0.0 {
+                // With a grid, the recorded u_f of step n − 1 is from the fields before a fluid
+                // step that may open step n: v_f is compared only without a grid.
+                if c > 0.0 && fields.is_none() {
                     slip.add([v_f, 0.0, 0.0], [crate::fluid_forces::norm(engine) / c, 0.0, 0.0]);
                 }
             }
@@ -233,5 +383,6 @@ pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, C
         drag: drag_agreement,
         slip,
         drag_skipped,
+        buoyancy_skipped,
     })
 }

@@ -113,6 +113,8 @@ pub struct Run {
     pub scene: SceneInfo,
     /// The particle tables, in segment order.
     pub particle_files: Vec<PathBuf>,
+    /// The fluid tables (runs with a fluid grid), in segment order.
+    pub fluid_files: Vec<PathBuf>,
     pub check: CheckStats,
 }
 
@@ -228,11 +230,19 @@ impl Run {
             .map(|f| dir.join(&f.path))
             .collect();
         particle_files.sort();
+        let mut fluid_files: Vec<PathBuf> = manifest
+            .files
+            .iter()
+            .filter(|f| f.path.starts_with("fluid/") && f.path.ends_with(".parquet"))
+            .map(|f| dir.join(&f.path))
+            .collect();
+        fluid_files.sort();
         Ok(Run {
             dir: dir.to_path_buf(),
             manifest,
             scene,
             particle_files,
+            fluid_files,
             check,
         })
     }
@@ -243,7 +253,7 @@ impl Run {
         (0..=self.manifest.steps / every).map(|k| k * every).collect()
     }
 
-    /// Checks the blake3 of a particle table against the manifest; returns its size.
+    /// Checks the blake3 of a listed table against the manifest; returns its size.
     pub fn verify_table(&self, path: &Path) -> Result<u64, LoadError> {
         let entry = self
             .manifest
@@ -259,10 +269,14 @@ impl Run {
 
     /// Total bytes of the particle tables.
     pub fn particle_bytes(&self) -> u64 {
+        self.bytes_under("particles/")
+    }
+
+    fn bytes_under(&self, prefix: &str) -> u64 {
         self.manifest
             .files
             .iter()
-            .filter(|f| f.path.starts_with("particles/"))
+            .filter(|f| f.path.starts_with(prefix))
             .map(|f| f.size)
             .sum()
     }
@@ -396,15 +410,32 @@ pub fn read_particles(
     optional: &[&str],
     wanted: &[u64],
 ) -> Result<(Table, ReadStats), LoadError> {
+    read_tables(run, &run.particle_files, "particles", required, optional, wanted)
+}
+
+/// Reads `columns` of the fluid table (runs with a fluid grid: one row per step and cell, in
+/// linear cell order) for the `wanted` steps, as [`read_particles`] does.
+pub fn read_fluid(run: &Run, columns: &[&str], wanted: &[u64]) -> Result<(Table, ReadStats), LoadError> {
+    read_tables(run, &run.fluid_files, "fluid", columns, &[], wanted)
+}
+
+fn read_tables(
+    run: &Run,
+    files: &[PathBuf],
+    dir: &str,
+    required: &[&str],
+    optional: &[&str],
+    wanted: &[u64],
+) -> Result<(Table, ReadStats), LoadError> {
     let counter = Arc::new(AtomicU64::new(0));
     let mut out = Table::default();
     let mut stats = ReadStats {
-        file_bytes: run.particle_bytes(),
-        files_total: run.particle_files.len() as u64,
+        file_bytes: run.bytes_under(&format!("{dir}/")),
+        files_total: files.len() as u64,
         ..ReadStats::default()
     };
-    let mut hashed = vec![false; run.particle_files.len()];
-    for (k, path) in run.particle_files.iter().enumerate() {
+    let mut hashed = vec![false; files.len()];
+    for (k, path) in files.iter().enumerate() {
         hashed[k] = read_file(run, path, required, optional, wanted, &counter, &mut out, &mut stats)?;
     }
     // Every wanted step is a recorded one: a step missing from what was read means a damaged
@@ -413,14 +444,14 @@ pub fn read_particles(
     found.sort_unstable();
     found.dedup();
     if let Some(&missing) = wanted.iter().find(|s| found.binary_search(s).is_err()) {
-        for (k, path) in run.particle_files.iter().enumerate() {
+        for (k, path) in files.iter().enumerate() {
             if !hashed[k] {
                 run.verify_table(path)?;
             }
         }
         return Err(LoadError::BadTable {
-            path: run.dir.join("particles"),
-            reason: format!("step {missing} is recorded by the manifest but is in no particle table"),
+            path: run.dir.join(dir),
+            reason: format!("step {missing} is recorded by the manifest but is in no {dir} table"),
         });
     }
     stats.bytes_read = counter.load(Ordering::Relaxed);

@@ -449,6 +449,7 @@ mod tests {
             species_density: vec![2500.0],
             melt,
             drag: None,
+            grid: None,
             lubrication: true,
             cutoff: Cutoff::Relative(1.0),
         }

@@ -62,6 +62,31 @@ pub struct Melt {
     pub has_grid: bool,
 }
 
+/// The melt's grid (`[fluid.grid]`): cells over the whole domain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridInfo {
+    pub cells: [usize; 3],
+    /// `"cell"` (the cell holding the centre) or `"smooth"`.
+    pub kernel: String,
+    /// Per axis: periodic (`domain.boundaries`).
+    pub periodic: [bool; 3],
+}
+
+impl GridInfo {
+    /// The cell holding coordinate `x` along `axis` of a domain [lo, hi] (the engine's
+    /// `Grid::cell_of`: floor((x − lo)/h), wrapped on a periodic axis, else clamped).
+    pub fn cell_of(&self, axis: usize, x: f64, lo: f64, hi: f64) -> usize {
+        let n = self.cells[axis];
+        let spacing = (hi - lo) / n as f64;
+        let f = ((x - lo) / spacing).floor();
+        if self.periodic[axis] {
+            (f as i64).rem_euclid(n as i64) as usize
+        } else {
+            f.clamp(0.0, (n - 1) as f64) as usize
+        }
+    }
+}
+
 /// The scene's drag (`[drag]`; the engine's defaults when absent).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DragInfo {
@@ -88,6 +113,8 @@ pub struct SceneInfo {
     pub melt: Option<Melt>,
     /// The drag, in a scene with a melt.
     pub drag: Option<DragInfo>,
+    /// The melt's grid, in a scene with `[fluid.grid]`.
+    pub grid: Option<GridInfo>,
     /// Whether lubrication is on (`[lubrication]` present and enabled).
     pub lubrication: bool,
     /// h_max (default 1 mean radius, the engine's default and the paper's j = 1).
@@ -174,6 +201,33 @@ impl SceneInfo {
                 integrator: text_or("drag.integrator", "exponential")?,
             }),
         };
+        let grid = match get(&root, "fluid.grid") {
+            None => None,
+            Some(_) => {
+                let bad = || SceneError::new("fluid.grid.cells", "is not a list of three positive integers");
+                let list = get(&root, "fluid.grid.cells")
+                    .and_then(Value::as_array)
+                    .ok_or_else(bad)?;
+                if list.len() != 3 {
+                    return Err(bad());
+                }
+                let mut cells = [1usize; 3];
+                for (c, v) in cells.iter_mut().zip(list) {
+                    *c = v.as_integer().filter(|&n| n >= 1).ok_or_else(bad)? as usize;
+                }
+                let mut periodic = [false; 3];
+                if let Some(b) = get(&root, "domain.boundaries").and_then(Value::as_array) {
+                    for (p, v) in periodic.iter_mut().zip(b) {
+                        *p = v.as_str() == Some("periodic");
+                    }
+                }
+                Some(GridInfo {
+                    cells,
+                    kernel: text_or("fluid.grid.kernel", "cell")?,
+                    periodic,
+                })
+            }
+        };
         let lubrication = get(&root, "lubrication").is_some()
             && get(&root, "lubrication.enabled")
                 .and_then(Value::as_bool)
@@ -202,6 +256,7 @@ impl SceneInfo {
             species_density,
             melt,
             drag,
+            grid,
             lubrication,
             cutoff,
         })
@@ -262,6 +317,25 @@ cutoff = { absolute = 1e-4 }
         );
         assert_eq!(s.slab_thickness(), 0.004);
         assert_eq!(s.gravity_magnitude(), 9.81);
+    }
+
+    #[test]
+    fn grid_cells_and_the_cell_of_a_coordinate() {
+        let text = SCENE.replace("[lubrication]", "[fluid.grid]\ncells = [4, 8, 1]\n[lubrication]");
+        let g = SceneInfo::parse(&text).unwrap().grid.unwrap();
+        assert_eq!(
+            (g.cells, g.kernel.as_str(), g.periodic),
+            ([4, 8, 1], "cell", [false; 3])
+        );
+        // x from 0 to 0.1 in 4 cells of 0.025: 0.06 is in cell 2; outside clamps to 0 and 3.
+        assert_eq!(g.cell_of(0, 0.06, 0.0, 0.1), 2);
+        assert_eq!((g.cell_of(0, -0.01, 0.0, 0.1), g.cell_of(0, 0.2, 0.0, 0.1)), (0, 3));
+        // Periodic: −0.01 wraps to the last cell.
+        let p = GridInfo {
+            periodic: [true, false, false],
+            ..g
+        };
+        assert_eq!(p.cell_of(0, -0.01, 0.0, 0.1), 3);
     }
 
     #[test]
