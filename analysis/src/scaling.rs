@@ -446,7 +446,7 @@ mod tests {
         // β = 90°, j = 0.1: 3 · cos(π/2) / 0.2 − ln(0.1) · 1 = 0 + 2.302585093 = ln 10.
         assert!(close(
             lubrication_coefficient(std::f64::consts::FRAC_PI_2, 0.1),
-            2.302585092994046,
+            std::f64::consts::LN_10,
             1e-12
         ));
         // β = 30°, j = 0.1: 3 · 0.8660254038 / 0.2 + 2.302585093 · 0.5
