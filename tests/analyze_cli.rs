@@ -546,17 +546,35 @@ fn grid_scene(steps: u64) -> String {
 
 #[test]
 fn phi_and_drag_recomputed_from_the_fluid_table_match_the_engines_in_a_grid_run() {
-    let dir = temp_dir("grid");
-    let run = record(&dir, &grid_scene(120));
+    grid_check("grid-cell", "cell", &grid_scene(120));
+}
+
+#[test]
+fn the_same_with_the_smooth_kernel() {
+    // A box of 7 mm (1.4 cells) spread over up to 3 × 3 cells, kept inside the walls.
+    grid_check(
+        "grid-smooth",
+        "smooth",
+        &grid_scene(120).replace(
+            "every = 10\n[drag]",
+            "every = 10\nkernel = \"smooth\"\nkernel_width = 7e-3\n[drag]",
+        ),
+    );
+}
+
+fn grid_check(name: &str, kernel: &str, scene: &str) {
+    let dir = temp_dir(name);
+    let run = record(&dir, scene);
     let run = Run::open(&run).unwrap();
+    assert_eq!(run.scene.grid.as_ref().unwrap().kernel, kernel);
     assert!(!run.fluid_files.is_empty());
     // Φ and u_f: the analysis' Φ at each particle (metrics.rs, from the recorded `phi`) and the
-    // recorded `uf_*`, against 1 − ε_f and u of the particle's cell in the fluid table — the
-    // engine's cell kernel applied by the analysis to the recorded fields: the same bits.
+    // recorded `uf_*`, against 1 − ε_f and u at the particle from the fluid table — the engine's
+    // kernel applied by the analysis to the recorded fields, in its order: the same bits.
     let g = mush_analysis::crosscheck::check_grid_fields(&run, 0, 120).unwrap();
     let n = run.manifest.particles as usize;
     println!(
-        "grid: {n} particles, {} steps: Φ {}/{} identical (max rel {:.1e}); u_f {}/{} identical (max rel {:.1e})",
+        "{name}: {n} particles, {} steps: Φ {}/{} identical (max rel {:.1e}); u_f {}/{} identical (max rel {:.1e})",
         g.steps.len(),
         g.phi.identical,
         g.phi.compared,
@@ -582,10 +600,10 @@ fn phi_and_drag_recomputed_from_the_fluid_table_match_the_engines_in_a_grid_run(
         "the melt is at rest"
     );
 
-    // Drag with the grid's ε_f and u_f in the cell of x_{n−1}, from the fluid table of step n.
+    // Drag with the grid's ε_f and u_f at x_{n−1}, from the fluid table of step n.
     let check = check_fluid_forces(&run, 0, 120).unwrap();
     println!(
-        "grid: drag {}/{} identical (max rel {:.1e})",
+        "{name}: drag {}/{} identical (max rel {:.1e})",
         check.drag.identical, check.drag.compared, check.drag.max_relative
     );
     assert_eq!(check.drag_skipped, None);

@@ -10,16 +10,16 @@
 //!   the particles from n − 1 to n): c(|s|) s, s = u_f − v_{n−1}, with the scene's drag law.
 //!   Without a grid u_f and ε_f are the scene's constants; with a grid they are the fluid table's
 //!   fields at step n (the melt's fields during step n: a fluid step happens at the start of a
-//!   DEM step, so the fields after step n are those step n used) in the cell holding x_{n−1}
-//!   (cell kernel). This is exactly what the engine applies with `drag.integrator = "explicit"`,
+//!   DEM step, so the fields after step n are those step n used) at x_{n−1} with the engine's
+//!   kernel (cell binning or the smooth box, mirrored in [`crate::scene::GridInfo`]). This is exactly what the engine applies with `drag.integrator = "explicit"`,
 //!   and the implicit lubrication schemes leave an explicit drag alone, so the two must agree to
 //!   rounding; the other drag integrators use the end-of-step velocity and are not compared.
 //!   Needs consecutive recorded steps (`output.every = 1`);
 //! * **v_f**: the analysis' v_f = |v_i − u_f| at step n − 1 ([`crate::metrics::particle_metrics`])
 //!   against the engine's slip speed, |F_drag(n)|/c (runs without a grid);
-//! * **Φ and u_f** ([`check_grid_fields`], runs with a grid and the cell kernel): the analysis' Φ
+//! * **Φ and u_f** ([`check_grid_fields`], runs with a grid): the analysis' Φ
 //!   at each particle (what [`crate::metrics`] uses) and u_f, against Φ = 1 − ε_f and u_f of the
-//!   fluid table's cell holding the particle — the engine's kernel applied by the analysis to
+//!   fluid table's fields at the particle — the engine's kernel applied by the analysis to
 //!   the recorded fields.
 
 use crate::fluid_forces::{explicit_drag, hydrostatic_buoyancy, particle_drag_coefficient, DragInput, DragLaw};
@@ -38,7 +38,7 @@ pub enum CrossCheckError {
     NoMelt,
     #[error("the run's scene has no fluid grid: there is no recorded Φ or u_f at the particles to compare")]
     NoGrid,
-    #[error("the run's fluid grid uses the {0:?} kernel; the analysis mirrors only the \"cell\" kernel")]
+    #[error("the run's fluid grid uses the {0:?} kernel; the analysis mirrors the \"cell\" and \"smooth\" kernels")]
     Kernel(String),
     #[error("no recorded step n ≥ 1 lies between {from} and {to}")]
     NoSteps { from: u64, to: u64 },
@@ -130,19 +130,20 @@ impl FluidFields {
         })
     }
 
-    /// (ε_f, u_f) of the cell holding `x` at `step` (cell kernel).
+    /// (ε_f, u_f) at `x` from the fields of `step`, with the scene's kernel.
     fn at(&self, scene: &SceneInfo, step: u64, x: [f64; 3]) -> Option<(f64, [f64; 3])> {
         let grid = scene.grid.as_ref()?;
         let k = self.steps.binary_search(&step).ok()?;
-        let m: [usize; 3] = std::array::from_fn(|a| {
+        let cells = k * self.cells..(k + 1) * self.cells;
+        let eps = grid.interpolate(scene, &self.eps_f[cells.clone()], x);
+        let u = std::array::from_fn(|a| {
             if a < scene.dimension as usize {
-                grid.cell_of(a, x[a], scene.domain_lo[a], scene.domain_hi[a])
+                grid.interpolate(scene, &self.velocity[a][cells.clone()], x)
             } else {
-                0
+                0.0
             }
         });
-        let c = k * self.cells + (m[2] * grid.cells[1] + m[1]) * grid.cells[0] + m[0];
-        Some((self.eps_f[c], std::array::from_fn(|a| self.velocity[a][c])))
+        Some((eps, u))
     }
 }
 
@@ -150,20 +151,20 @@ impl FluidFields {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridCheck {
     pub steps: Vec<u64>,
-    /// The analysis' Φ at each particle against 1 − ε_f of its cell, and the recorded `phi`
-    /// against the same.
+    /// The analysis' Φ at each particle against 1 − ε_f at the particle from the fluid table, and
+    /// the recorded `phi` against the same.
     pub phi: Agreement,
     pub recorded_phi: Agreement,
-    /// The recorded `uf_*` against u of the particle's cell.
+    /// The recorded `uf_*` against u at the particle.
     pub fluid_velocity: Agreement,
 }
 
 /// Compares Φ and u_f at every particle of the recorded steps between `from` and `to` with the
-/// fluid table's fields in the particle's cell.
+/// fluid table's fields at the particle (the scene's kernel).
 pub fn check_grid_fields(run: &Run, from: u64, to: u64) -> Result<GridCheck, CrossCheckError> {
     let scene = &run.scene;
     let grid = scene.grid.as_ref().ok_or(CrossCheckError::NoGrid)?;
-    if grid.kernel != "cell" {
+    if grid.kernel != "cell" && grid.kernel != "smooth" {
         return Err(CrossCheckError::Kernel(grid.kernel.clone()));
     }
     let steps: Vec<u64> = run
@@ -248,9 +249,13 @@ pub fn check_fluid_forces(run: &Run, from: u64, to: u64) -> Result<ForceCheck, C
             None
         }
     };
-    if let Some(grid) = scene.grid.as_ref().filter(|g| g.kernel != "cell") {
+    if let Some(grid) = scene
+        .grid
+        .as_ref()
+        .filter(|g| g.kernel != "cell" && g.kernel != "smooth")
+    {
         drag_skipped = Some(format!(
-            "the fluid grid uses the {:?} kernel; the analysis mirrors only the \"cell\" kernel",
+            "the fluid grid uses the {:?} kernel; the analysis mirrors the \"cell\" and \"smooth\" kernels",
             grid.kernel
         ));
     }

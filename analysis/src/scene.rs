@@ -68,9 +68,15 @@ pub struct GridInfo {
     pub cells: [usize; 3],
     /// `"cell"` (the cell holding the centre) or `"smooth"`.
     pub kernel: String,
+    /// The smooth kernel's box side (m); default the largest cell size.
+    pub kernel_width: Option<f64>,
     /// Per axis: periodic (`domain.boundaries`).
     pub periodic: [bool; 3],
 }
+
+/// At most this many cells per axis receive weight from one particle (the engine's
+/// `coupling::MAX_CELLS_PER_AXIS`).
+pub const MAX_CELLS_PER_AXIS: usize = 6;
 
 impl GridInfo {
     /// The cell holding coordinate `x` along `axis` of a domain [lo, hi] (the engine's
@@ -84,6 +90,68 @@ impl GridInfo {
         } else {
             f.clamp(0.0, (n - 1) as f64) as usize
         }
+    }
+
+    /// The kernel's (cell, weight) along `axis` for a particle at `x`, mirrored from the
+    /// engine's `coupling::axis_weights`: the cell holding x, or the box of side w centred on x
+    /// (kept inside the domain on a closed axis, wrapped on a periodic one) with the overlap of
+    /// each cell over w as its weight.
+    fn axis_weights(&self, scene: &SceneInfo, axis: usize, x: f64) -> Vec<(usize, f64)> {
+        if axis >= scene.dimension as usize {
+            return vec![(0, 1.0)];
+        }
+        let (lo, hi) = (scene.domain_lo[axis], scene.domain_hi[axis]);
+        if self.kernel != "smooth" {
+            return vec![(self.cell_of(axis, x, lo, hi), 1.0)];
+        }
+        let spacing = |a: usize| (scene.domain_hi[a] - scene.domain_lo[a]) / self.cells[a] as f64;
+        let width = self
+            .kernel_width
+            .unwrap_or_else(|| (0..scene.dimension as usize).map(spacing).fold(0.0, f64::max));
+        let h = spacing(axis);
+        let n = self.cells[axis];
+        let length = n as f64 * h;
+        let periodic = self.periodic[axis];
+        let mut start = x - 0.5 * width;
+        if !periodic {
+            start = start.max(lo).min(lo + length - width);
+        }
+        let end = start + width;
+        let first = ((start - lo) / h).floor() as i64;
+        let last = (((end - lo) / h).ceil() as i64 - 1).max(first);
+        let mut out = Vec::with_capacity(MAX_CELLS_PER_AXIS);
+        for c in first..=last {
+            let cell_lo = lo + c as f64 * h;
+            let overlap = (end.min(cell_lo + h) - start.max(cell_lo)).max(0.0);
+            if overlap <= 0.0 || out.len() == MAX_CELLS_PER_AXIS {
+                continue;
+            }
+            let index = if periodic {
+                c.rem_euclid(n as i64) as usize
+            } else {
+                c.clamp(0, n as i64 - 1) as usize
+            };
+            out.push((index, overlap / width));
+        }
+        out
+    }
+
+    /// Σ w_c field_c over the cells the kernel gives a particle at `x` (linear cell index, i
+    /// fastest), in the engine's order (z, then y, then x cells), as its `coupling::interpolate`.
+    pub fn interpolate(&self, scene: &SceneInfo, field: &[f64], x: [f64; 3]) -> f64 {
+        let w: [Vec<(usize, f64)>; 3] = std::array::from_fn(|a| self.axis_weights(scene, a, x[a]));
+        let (nx, ny) = (self.cells[0], self.cells[1]);
+        let mut v = 0.0;
+        for &(ck, wk) in &w[2] {
+            for &(cj, wj) in &w[1] {
+                let wjk = wj * wk;
+                let base = nx * (cj + ny * ck);
+                for &(ci, wi) in &w[0] {
+                    v += wi * wjk * field[base + ci];
+                }
+            }
+        }
+        v
     }
 }
 
@@ -224,6 +292,7 @@ impl SceneInfo {
                 Some(GridInfo {
                     cells,
                     kernel: text_or("fluid.grid.kernel", "cell")?,
+                    kernel_width: get(&root, "fluid.grid.kernel_width").and_then(number),
                     periodic,
                 })
             }
@@ -336,6 +405,31 @@ cutoff = { absolute = 1e-4 }
             ..g
         };
         assert_eq!(p.cell_of(0, -0.01, 0.0, 0.1), 3);
+    }
+
+    #[test]
+    fn smooth_kernel_weights_by_hand() {
+        // 4 × 8 cells of 25 mm over 0.1 × 0.2 m, a box of one cell (25 mm); the field is the
+        // linear cell index c = i + 4 j. At x = 30 mm the box [17.5, 42.5] mm covers 7.5 mm of
+        // cell 0 and 17.5 mm of cell 1 (weights 0.3, 0.7); at y = 112.5 mm it is cell j = 4 alone:
+        // 0.3·16 + 0.7·17 = 16.7. Against the wall (x = 1 mm) the box is kept inside: cell 0, 16.
+        let mut s = SceneInfo::parse(SCENE).unwrap();
+        s.domain_hi = [0.1, 0.2, 0.004];
+        let g = GridInfo {
+            cells: [4, 8, 1],
+            kernel: "smooth".into(),
+            kernel_width: Some(0.025),
+            periodic: [false; 3],
+        };
+        let field: Vec<f64> = (0..32).map(|c| c as f64).collect();
+        assert!((g.interpolate(&s, &field, [0.03, 0.1125, 0.002]) - 16.7).abs() < 1e-12);
+        assert!((g.interpolate(&s, &field, [0.001, 0.1125, 0.002]) - 16.0).abs() < 1e-12);
+        // The cell kernel: the cell holding the centre, weight 1.
+        let cell = GridInfo {
+            kernel: "cell".into(),
+            ..g
+        };
+        assert_eq!(cell.interpolate(&s, &field, [0.03, 0.1125, 0.002]), 17.0);
     }
 
     #[test]
