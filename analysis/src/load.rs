@@ -1,11 +1,11 @@
 //! Opening a recorded run from its files alone (`docs/log-schema.md`): the files the analysis
 //! reads are checked against `manifest.json` (and `manifest.json` against `MANIFEST.b3`) before
-//! anything is read, then the particle tables are read once, with projection and predicate
-//! push-down:
+//! anything is read, then the particle tables (and, for the cross-checks, the fluid tables of a
+//! grid run) are read once, with projection and predicate push-down:
 //!
 //! * **check**: every listed file must exist with its listed size (a truncated or missing file
-//!   is refused); `scene.toml` must have its listed blake3, and so must every particle table
-//!   whose pages the analysis reads, hashed before they are used. A table whose footer shows no
+//!   is refused); `scene.toml` must have its listed blake3, and so must every table whose pages
+//!   the analysis reads, hashed before they are used. A table whose footer shows no
 //!   wanted step costs its footer only and is not hashed; should a damaged footer hide a wanted
 //!   step, the step is missing after the read, and then every table is hashed to name the damaged
 //!   one. The MCAP logs and state files are never read by the analysis and are only size-checked
