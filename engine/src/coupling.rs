@@ -311,7 +311,7 @@ impl FluidCoupling {
     pub fn new(plan: crate::fluid::FluidPlan, gravity: Vec3, fluid: &FluidState) -> FluidCoupling {
         let hydrostatic_gradient = plan.solver.properties.density * gravity;
         FluidCoupling {
-            cell_velocity: plan.solver.cell_velocity(&fluid.velocity),
+            cell_velocity: plan.solver.cell_velocity(&fluid.velocity, &fluid.fluid_fraction),
             cell_gradient: plan.solver.cell_pressure_gradient(&fluid.pressure),
             plan,
             clipped_cells: 0,
@@ -358,7 +358,7 @@ impl FluidCoupling {
         let interphase = deposit_particles(grid, plan.kernel, particles);
         let report = plan.solver.step(fluid, &fraction, &interphase, plan.dt)?;
         self.last_report = report;
-        self.cell_velocity = plan.solver.cell_velocity(&fluid.velocity);
+        self.cell_velocity = plan.solver.cell_velocity(&fluid.velocity, &fluid.fluid_fraction);
         self.cell_gradient = plan.solver.cell_pressure_gradient(&fluid.pressure);
         Ok(report)
     }

@@ -73,3 +73,8 @@ fn print_bounce_curve() {
 fn batch_settling_follows_richardson_zaki_with_the_grid() {
     assert_passes("batch_settling");
 }
+
+#[test]
+fn a_bed_fluidises_near_the_minimum_fluidisation_velocity() {
+    assert_passes("fluidisation");
+}

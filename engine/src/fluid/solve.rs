@@ -526,6 +526,7 @@ impl FluidSolver {
         let u_old = &state.velocity[a];
         let source = self.face_values(a, &interphase.source[a], false);
         let mut rhs = vec![0.0; n];
+        let mut outlet_diagonal = vec![0.0; n];
 
         // Time, drag, pressure, driving, advection, particle source.
         for f in 0..n {
@@ -558,7 +559,22 @@ impl FluidSolver {
                     rhs[f] = b;
                 }
                 FaceKind::Fixed { velocity, .. } => rhs[f] = velocity,
-                FaceKind::Outlet => rhs[f] = u_old[f],
+                FaceKind::Outlet => {
+                    // The outlet face feels the melt's inertia, drag and the
+                    // total pressure between p′ = 0 on the side and the cell
+                    // inside, so the pressure there is held at the outlet's
+                    // value and not only its increments (no viscous terms:
+                    // zero normal gradient).
+                    let m = Grid::multi(&shape, f);
+                    let gradient = match self.cells_beside_face(a, m) {
+                        (Some(c), None) => -state.pressure[Grid::index(&g.cells, c)] / (0.5 * g.spacing[a]),
+                        (None, Some(c)) => state.pressure[Grid::index(&g.cells, c)] / (0.5 * g.spacing[a]),
+                        _ => unreachable!("an outlet face is on the boundary"),
+                    };
+                    let e = eps[f];
+                    outlet_diagonal[f] = e * rho / dt + drag[f];
+                    rhs[f] = e * rho * u_old[f] / dt - e * gradient;
+                }
             }
         }
 
@@ -609,8 +625,10 @@ impl FluidSolver {
             }
         }
         for f in 0..n {
-            if kinds[f] != FaceKind::Interior {
-                matrix.diag[f] = 1.0;
+            match kinds[f] {
+                FaceKind::Interior => {}
+                FaceKind::Outlet => matrix.diag[f] = outlet_diagonal[f],
+                FaceKind::Fixed { .. } => matrix.diag[f] = 1.0,
             }
         }
         (matrix, rhs)
@@ -906,8 +924,14 @@ impl FluidSolver {
         out
     }
 
-    /// The interstitial velocity per cell: the mean of each component's two faces.
-    pub fn cell_velocity(&self, velocity: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
+    /// The interstitial velocity per cell: the mean of each component's two
+    /// face fluxes ε u over the cell's ε, (ε_lo u_lo + ε_hi u_hi)/(2 ε_c) (the
+    /// plain mean of the faces for uniform ε). Next to an inlet, whose faces
+    /// carry crystal-free melt (ε = 1), the plain mean would give the crystals
+    /// of the first cell (U + U/ε)/2 instead of the U/ε that passes them, and
+    /// the coupled steady state of a fixed bed would lose 5–9 % of its pressure
+    /// drop depending on the fluid dt (measured on the fluidisation scene).
+    pub fn cell_velocity(&self, velocity: &[Vec<f64>; 3], fraction: &[f64]) -> [Vec<f64>; 3] {
         let g = &self.grid;
         let mut out = [
             vec![0.0; g.cell_count()],
@@ -916,10 +940,11 @@ impl FluidSolver {
         ];
         for (a, field) in out.iter_mut().enumerate().take(g.dimension) {
             let shape = g.face_shape(a);
+            let eps = self.face_values(a, fraction, true);
             for (c, out) in field.iter_mut().enumerate() {
                 let m = Grid::multi(&g.cells, c);
-                let hi = g.upper_face(m, a);
-                *out = 0.5 * (velocity[a][Grid::index(&shape, m)] + velocity[a][Grid::index(&shape, hi)]);
+                let (lo, hi) = (Grid::index(&shape, m), Grid::index(&shape, g.upper_face(m, a)));
+                *out = 0.5 * (eps[lo] * velocity[a][lo] + eps[hi] * velocity[a][hi]) / fraction[c];
             }
         }
         out

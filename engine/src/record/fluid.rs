@@ -41,7 +41,7 @@ pub fn cell_columns(fields: &FluidFields) -> Vec<Column> {
     let solver = &fields.coupling.plan.solver;
     let grid = &solver.grid;
     let n = grid.cell_count();
-    let velocity = solver.cell_velocity(&fields.state.velocity);
+    let velocity = solver.cell_velocity(&fields.state.velocity, &fields.state.fluid_fraction);
     let mut index: [Vec<u32>; 3] = std::array::from_fn(|_| Vec::with_capacity(n));
     let mut centre: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(n));
     for c in 0..n {
@@ -202,7 +202,7 @@ mod tests {
     }
 
     #[test]
-    fn cell_rows_hold_indices_centres_and_face_means() {
+    fn cell_rows_hold_indices_centres_and_face_fluxes() {
         let coupling = coupling();
         let grid = &coupling.plan.solver.grid;
         let mut fluid = FluidState::at_rest(grid, 1.0);
@@ -226,12 +226,22 @@ mod tests {
         assert_eq!(get("x"), Values::F64(vec![0.005, 0.015, 0.005, 0.015]));
         assert_eq!(get("y"), Values::F64(vec![0.005, 0.005, 0.015, 0.015]));
         assert_eq!(get("z"), Values::F64(vec![0.002; 4]));
-        // u_x of cell (i, j) = ½ (face (i, j) + face (i+1, j)): cell (0,0)
-        // ½(0 + 0.2) = 0.1, (1,0) ½(0.2 + 0) = 0.1, (0,1) ½(0 + 0.4) = 0.2.
-        assert_eq!(get("u_x"), Values::F64(vec![0.1, 0.1, 0.2, 0.2]));
-        // u_y of cell (i, j) = ½ (face (i, j) + face (i, j+1)): cell (0,0)
-        // ½(0 + 0.1) = 0.05, (1,0) ½(0 + 0.3) = 0.15, (0,1) ½(0.1 + 0) = 0.05.
-        assert_eq!(get("u_y"), Values::F64(vec![0.05, 0.15, 0.05, 0.15]));
+        // Cell velocities are face fluxes over the cell's ε, ½(ε_lo u_lo + ε_hi u_hi)/ε_c, with
+        // face ε the mean of the cells beside it (a wall face: the cell's). u_x, row j = 0: faces
+        // ε 0.5, 0.55, 0.6 and u 0, 0.2, 0 → cell (0,0) ½(0.55·0.2)/0.5 = 0.11, (1,0) 0.055/0.6;
+        // row j = 1: ε 0.7, 0.75, 0.8, u 0, 0.4, 0 → 0.15/0.7 and 0.15/0.8.
+        let close = |name: &str, expected: [f64; 4]| match get(name) {
+            Values::F64(v) => {
+                for (got, want) in v.iter().zip(expected) {
+                    assert!((got - want).abs() < 1e-15, "{name}: {v:?} vs {expected:?}");
+                }
+            }
+            other => panic!("{name}: {other:?}"),
+        };
+        close("u_x", [0.11, 0.055 / 0.6, 0.15 / 0.7, 0.15 / 0.8]);
+        // u_y, column i = 0: faces ε 0.5, 0.6, 0.7, u 0, 0.1, 0 → ½(0.6·0.1)/0.5 = 0.06 and
+        // 0.03/0.7; column i = 1: ε 0.6, 0.7, 0.8, u 0, 0.3, 0 → 0.105/0.6 and 0.105/0.8.
+        close("u_y", [0.06, 0.105 / 0.6, 0.03 / 0.7, 0.105 / 0.8]);
         assert_eq!(get("u_z"), Values::F64(vec![0.0; 4]));
         assert_eq!(get("eps_f"), Values::F64(vec![0.5, 0.6, 0.7, 0.8]));
         assert_eq!(get("p"), Values::F64(vec![4.0, 3.0, 2.0, 1.0]));

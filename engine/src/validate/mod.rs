@@ -7,6 +7,7 @@
 pub mod batch_settling;
 pub mod bounce;
 pub mod extremes;
+pub mod fluidisation;
 pub mod settling;
 pub mod squeeze;
 pub mod tradeoff;
@@ -104,6 +105,11 @@ pub fn all() -> &'static [Validation] {
             name: "batch_settling",
             about: "uniform suspension settling in a closed box, coupled to the melt on a grid: U/U_Stokes vs ε_f = 0.5…0.95 against Richardson–Zaki ε_f^4.65 (Wen–Yu)",
             run: batch_settling::run,
+        },
+        Validation {
+            name: "fluidisation",
+            about: "a crystal bed on an inlet floor: fixed-bed pressure drop of the drag law below U_mf, at rest at 0.8 U_mf, lifting at 1.2 U_mf with the drop carrying its weight",
+            run: fluidisation::run,
         },
         Validation {
             name: "extremes",
