@@ -155,39 +155,51 @@ pub fn trial(min_gap: f64, overrides: &[String]) -> Result<Trial, String> {
 /// larger of a falling and a rising error, a single valley. Returns every
 /// trial in the order made; the best one last.
 pub fn calibrate(lo: f64, hi: f64, iterations: usize, overrides: &[String]) -> Result<Vec<Trial>, String> {
-    const INVERSE_GOLDEN: f64 = 0.618_033_988_749_894_8;
-    let (mut a, mut b) = (lo.ln(), hi.ln());
     let mut trials = Vec::new();
-    let evaluate = |x: f64, trials: &mut Vec<Trial>| -> Result<f64, String> {
-        let t = trial(x.exp(), overrides)?;
+    golden_section_log(lo, hi, iterations, |h| {
+        let t = trial(h, overrides)?;
         trials.push(t);
         Ok(t.misfit)
-    };
+    })?;
+    let best = *trials
+        .iter()
+        .min_by(|p, q| p.misfit.total_cmp(&q.misfit))
+        .expect("golden_section_log makes at least two trials");
+    trials.push(best);
+    Ok(trials)
+}
+
+/// Golden-section search for the minimum of a single-valley `f` over
+/// x ∈ [lo, hi] (lo > 0), on ln x: two evaluations, then one per iteration,
+/// each shrinking the bracket by 0.618. Returns the bracket's final middle.
+pub(crate) fn golden_section_log(
+    lo: f64,
+    hi: f64,
+    iterations: usize,
+    mut f: impl FnMut(f64) -> Result<f64, String>,
+) -> Result<f64, String> {
+    const INVERSE_GOLDEN: f64 = 0.618_033_988_749_894_8;
+    let (mut a, mut b) = (crate::math::ln(lo), crate::math::ln(hi));
     let mut c = b - INVERSE_GOLDEN * (b - a);
     let mut d = a + INVERSE_GOLDEN * (b - a);
-    let mut fc = evaluate(c, &mut trials)?;
-    let mut fd = evaluate(d, &mut trials)?;
+    let mut fc = f(crate::math::exp(c))?;
+    let mut fd = f(crate::math::exp(d))?;
     for _ in 0..iterations {
         if fc <= fd {
             b = d;
             d = c;
             fd = fc;
             c = b - INVERSE_GOLDEN * (b - a);
-            fc = evaluate(c, &mut trials)?;
+            fc = f(crate::math::exp(c))?;
         } else {
             a = c;
             c = d;
             fc = fd;
             d = a + INVERSE_GOLDEN * (b - a);
-            fd = evaluate(d, &mut trials)?;
+            fd = f(crate::math::exp(d))?;
         }
     }
-    let best = *trials
-        .iter()
-        .min_by(|p, q| p.misfit.total_cmp(&q.misfit))
-        .expect("at least two trials");
-    trials.push(best);
-    Ok(trials)
+    Ok(crate::math::exp(0.5 * (a + b)))
 }
 
 pub fn run() -> Result<Vec<Check>, String> {
@@ -220,4 +232,39 @@ pub fn run() -> Result<Vec<Check>, String> {
         }
     }
     Ok(checks)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn golden_section_finds_the_bottom_of_a_minimax_valley() {
+        // The larger of a falling and a rising error, as in the calibration:
+        // max(1 − x/2e-3, x/2e-3 − 1) has its minimum 0 at x = 2e-3. The
+        // bracket [5e-4, 8e-3] spans ln 16 = 2.773; after 20 iterations it is
+        // 2.773·0.618²⁰ = 1.8e-4 wide in ln x, so x is within 2e-4 relative.
+        let mut calls = 0;
+        let x = golden_section_log(5e-4, 8e-3, 20, |x| {
+            calls += 1;
+            Ok((1.0 - x / 2e-3).max(x / 2e-3 - 1.0))
+        })
+        .unwrap();
+        assert!((x / 2e-3 - 1.0).abs() < 2e-4, "{x}");
+        assert_eq!(calls, 22);
+    }
+
+    #[test]
+    fn path_loss_alone_cannot_meet_the_tolerance() {
+        // e/e_dry = 1 − κ/St within 0.1 of exp(−35/St) at St = 20 needs
+        // κ ≤ 20 (1 − (e^{−1.75} − 0.1)) = 18.52, at St = 50 needs
+        // κ ≥ 50 (1 − (e^{−0.7} + 0.1)) = 20.17: no κ does both (module doc).
+        let upper = 20.0 * (1.0 - (gondret_fit(20.0) - TOLERANCE));
+        let lower = 50.0 * (1.0 - (gondret_fit(50.0) + TOLERANCE));
+        assert!(
+            (upper - 18.52).abs() < 0.01 && (lower - 20.17).abs() < 0.01,
+            "{upper} {lower}"
+        );
+        assert!(upper < lower);
+    }
 }
