@@ -68,7 +68,10 @@ impl Simulation {
     pub fn prepare_bed(scene: &Scene) -> Result<(State, Option<PrepareReport>), SimError> {
         let mut unprepared = scene.clone();
         let prepare = unprepared.initial.prepare.take();
-        let placed = Simulation::new(&unprepared)?.state;
+        let mut placed = Simulation::new(&unprepared)?.state;
+        // The melt at rest around the placed particles is not part of the
+        // bed: a run builds it around the settled ones.
+        placed.fluid = None;
         match prepare {
             Some(p) => settle(scene, &p, placed).map(|(s, r)| (s, Some(r))),
             None => Ok((placed, None)),

@@ -260,7 +260,8 @@ fn coupled_melt(
     let Some(plan) = plan else {
         if state.fluid.is_some() {
             return Err(SimError::Scene(
-                "the initial state carries fluid-grid fields, but the scene has no [fluid.grid]; add the grid it was                  run with or start from a state without a melt"
+                "the initial state carries fluid-grid fields, but the scene has no [fluid.grid]; add the grid it was \
+                 run with or start from a state without a melt"
                     .into(),
             ));
         }
