@@ -107,6 +107,15 @@ fn axis_weights(grid: &Grid, kernel: Kernel, axis: usize, x: f64) -> AxisWeights
 /// Call `f(cell, weight)` for every cell a particle at `x` touches; the
 /// weights sum to 1.
 pub fn for_each_weight(grid: &Grid, kernel: Kernel, x: &Vec3, mut f: impl FnMut(usize, f64)) {
+    if kernel == Kernel::CellBinning {
+        // One cell, weight 1 (the same cell the general path finds, without
+        // building the per-axis weight lists: this runs for every particle
+        // every step).
+        let cell = |a: usize| if a < grid.dimension { grid.cell_of(a, x[a]) } else { 0 };
+        let (nx, ny) = (grid.cells[0], grid.cells[1]);
+        f(cell(0) + nx * (cell(1) + ny * cell(2)), 1.0);
+        return;
+    }
     let w = [0, 1, 2].map(|a| axis_weights(grid, kernel, a, x[a]));
     let (nx, ny) = (grid.cells[0], grid.cells[1]);
     for k in 0..w[2].count {
