@@ -69,3 +69,26 @@ fn a_checkpoint_with_a_melt_is_refused_by_a_scene_without_a_grid_and_a_mismatche
         .to_string();
     assert!(e.contains("do not fit fluid.grid.cells"), "{e}");
 }
+
+#[test]
+fn a_coupled_bed_stays_bounded_at_eta_1e4_and_at_the_packing_limit() {
+    // η = 1e4 Pa s: drag relaxation times m/c ≈ 1e-8 s against a DEM dt of
+    // 1.5e-5 s (exponential drag) and a fluid step of 1e-3 s; the benchmark's
+    // lattice bed puts 48 of its 200 cells at the packing limit (clipped).
+    let scene = Scene::from_file(
+        Path::new("../cases/bench_injection_quarter.toml"),
+        &["fluid.viscosity=1e4".to_string()],
+    )
+    .unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
+    run(&mut sim, 300);
+    let p = &sim.state().particles;
+    assert!(p
+        .velocity
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()) && v.norm() < 1.0));
+    assert!(sim.summary().max_overlap < 0.01 * 4e-3, "{:?}", sim.summary());
+    let coupling = sim.fluid_coupling().unwrap();
+    assert!(coupling.clipped_cells > 0, "the bed reaches the packing limit");
+    assert!(coupling.last_report.pressure.converged);
+}

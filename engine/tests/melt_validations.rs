@@ -78,3 +78,8 @@ fn batch_settling_follows_richardson_zaki_with_the_grid() {
 fn a_bed_fluidises_near_the_minimum_fluidisation_velocity() {
     assert_passes("fluidisation");
 }
+
+#[test]
+fn a_sphere_settling_on_a_grid_agrees_with_the_grid_free_speed() {
+    assert_passes("settling_in_a_box");
+}

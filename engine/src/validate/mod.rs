@@ -9,6 +9,7 @@ pub mod bounce;
 pub mod extremes;
 pub mod fluidisation;
 pub mod settling;
+pub mod settling_in_a_box;
 pub mod squeeze;
 pub mod tradeoff;
 
@@ -105,6 +106,11 @@ pub fn all() -> &'static [Validation] {
             name: "batch_settling",
             about: "uniform suspension settling in a closed box, coupled to the melt on a grid: U/U_Stokes vs ε_f = 0.5…0.95 against Richardson–Zaki ε_f^4.65 (Wen–Yu)",
             run: batch_settling::run,
+        },
+        Validation {
+            name: "settling_in_a_box",
+            about: "the lone settling sphere with its melt solved on a grid agrees with the grid-free speed for cells of 10 and 20 diameters",
+            run: settling_in_a_box::run,
         },
         Validation {
             name: "fluidisation",
