@@ -5,34 +5,17 @@
 //! recorded state against the forces the engine recorded in the same steps, and in a run with a
 //! fluid grid Φ and u_f at the particles from the recorded fluid table against the engine's.
 
+mod common;
+
+use common::{mush, ok};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use mush_analysis::crosscheck::check_fluid_forces;
 use mush_analysis::load::{read_particles, Run};
 use mush_analysis::table::read_table;
 
-const MUSH: &str = env!("CARGO_BIN_EXE_mush");
-
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mush-analyze-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn mush(args: &[&str]) -> Output {
-    Command::new(MUSH).args(args).output().expect("the mush binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = mush(args);
-    assert!(
-        out.status.success(),
-        "mush {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    common::temp_dir("analyze", name)
 }
 
 /// Runs `mush` expecting a refusal: non-zero exit, and stderr is one line holding one sentence.

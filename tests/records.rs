@@ -4,34 +4,18 @@
 //! `mush replay --verify` passes, and with a friction change reports the
 //! first step at which a contact had a tangential force.
 
+mod common;
+
+use common::{mush, ok, MUSH};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use mush_engine::record::columns::Values;
 use mush_engine::record::{read, Manifest};
 
-const MUSH: &str = env!("CARGO_BIN_EXE_mush");
-
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mush-records-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn mush(args: &[&str]) -> Output {
-    Command::new(MUSH).args(args).output().expect("the mush binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = mush(args);
-    assert!(
-        out.status.success(),
-        "mush {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    common::temp_dir("records", name)
 }
 
 fn path(p: &Path) -> &str {
