@@ -54,37 +54,7 @@ impl Simulation {
     }
 
     fn advance(&mut self) -> Result<(), SimError> {
-        if let Some(coupling) = &mut self.coupling {
-            let state = &mut self.state;
-            let melt = &mut self.melt;
-            timed(&mut self.times.fluid, || {
-                let fluid = state.fluid.as_mut().expect("a coupled state carries the melt's fields");
-                let p = &state.particles;
-                if coupling.is_fluid_step(state.step) {
-                    let drag = melt.drag_coefficients(p);
-                    let forces = &self.forces;
-                    let other: Vec<Vec3> = (0..p.len())
-                        .map(|k| forces.total(k) - forces.drag.get(k).copied().unwrap_or_else(Vec3::zeros))
-                        .collect();
-                    let side = crate::coupling::ParticleSide {
-                        position: &p.position,
-                        radius: &p.radius,
-                        mass: &self.params.mass,
-                        velocity: &p.velocity,
-                        drag_coefficient: &drag,
-                        other_force: &other,
-                    };
-                    let mut trial = fluid.clone();
-                    coupling.advance(&mut trial, &side).map_err(|source| SimError::Fluid {
-                        step: state.step,
-                        source,
-                    })?;
-                    *fluid = trial;
-                }
-                melt.local = coupling.sample(fluid, &p.position);
-                Ok(())
-            })?;
-        }
+        self.melt_on_grid()?;
         let params = &self.params;
         let state = &mut self.state;
         let times = &mut self.times;
@@ -156,6 +126,44 @@ impl Simulation {
         state.step += 1;
         state.time = state.step as f64 * params.dt;
         times.steps += 1;
+        Ok(())
+    }
+
+    /// The melt on the grid, in a coupled scene: a fluid step every k DEM
+    /// steps (particles frozen, the melt's fields replaced only if it
+    /// converged), then the frozen fields sampled at every particle.
+    fn melt_on_grid(&mut self) -> Result<(), SimError> {
+        if let Some(coupling) = &mut self.coupling {
+            let state = &mut self.state;
+            let melt = &mut self.melt;
+            timed(&mut self.times.fluid, || {
+                let fluid = state.fluid.as_mut().expect("a coupled state carries the melt's fields");
+                let p = &state.particles;
+                if coupling.is_fluid_step(state.step) {
+                    let drag = melt.drag_coefficients(p);
+                    let forces = &self.forces;
+                    let other: Vec<Vec3> = (0..p.len())
+                        .map(|k| forces.total(k) - forces.drag.get(k).copied().unwrap_or_else(Vec3::zeros))
+                        .collect();
+                    let side = crate::coupling::ParticleSide {
+                        position: &p.position,
+                        radius: &p.radius,
+                        mass: &self.params.mass,
+                        velocity: &p.velocity,
+                        drag_coefficient: &drag,
+                        other_force: &other,
+                    };
+                    let mut trial = fluid.clone();
+                    coupling.advance(&mut trial, &side).map_err(|source| SimError::Fluid {
+                        step: state.step,
+                        source,
+                    })?;
+                    *fluid = trial;
+                }
+                melt.local = coupling.sample(fluid, &p.position);
+                Ok(())
+            })?;
+        }
         Ok(())
     }
 }
