@@ -28,14 +28,14 @@ pub fn steps(args: &Args) -> Vec<Vec<String>> {
         vec!["check", &scene],
         vec!["run", &scene, "--out", &out, "--force"],
         vec!["verify", &out],
-        // The 50 crystals nearest the middle of the initial suspension.
+        // The 50 crystals nearest the middle of the bed, above the inlet.
         vec![
             "analyze",
             &out,
             "--out",
             &analysis,
             "--near",
-            "0.06,0.035,0.002",
+            "0.06,0.03,0.002",
             "--k",
             "50",
             "--at-step",
