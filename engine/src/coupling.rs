@@ -219,27 +219,31 @@ pub fn sample_at_particles(
     kernel: Kernel,
     fields: &CellFields,
     position: &[Vec3],
-) -> Vec<FluidAtParticle> {
-    position
-        .par_iter()
-        .map(|x| {
-            let mut u = Vec3::zeros();
-            let mut gp = Vec3::zeros();
-            let mut eps = 0.0;
-            for_each_weight(grid, kernel, x, |c, w| {
-                for a in 0..grid.dimension {
-                    u[a] += w * fields.velocity[a][c];
-                    gp[a] += w * fields.pressure_gradient[a][c];
-                }
-                eps += w * fields.fluid_fraction[c];
-            });
-            FluidAtParticle {
-                velocity: u,
-                fluid_fraction: eps,
-                pressure_gradient: gp + fields.hydrostatic_gradient,
+    out: &mut Vec<FluidAtParticle>,
+) {
+    let unset = FluidAtParticle {
+        velocity: Vec3::zeros(),
+        fluid_fraction: 1.0,
+        pressure_gradient: Vec3::zeros(),
+    };
+    out.resize(position.len(), unset);
+    out.par_iter_mut().zip(position.par_iter()).for_each(|(at, x)| {
+        let mut u = Vec3::zeros();
+        let mut gp = Vec3::zeros();
+        let mut eps = 0.0;
+        for_each_weight(grid, kernel, x, |c, w| {
+            for a in 0..grid.dimension {
+                u[a] += w * fields.velocity[a][c];
+                gp[a] += w * fields.pressure_gradient[a][c];
             }
-        })
-        .collect()
+            eps += w * fields.fluid_fraction[c];
+        });
+        *at = FluidAtParticle {
+            velocity: u,
+            fluid_fraction: eps,
+            pressure_gradient: gp + fields.hydrostatic_gradient,
+        };
+    });
 }
 
 /// The particles as the melt's step sees them.
@@ -336,13 +340,20 @@ impl FluidCoupling {
 
     /// u_f, ε_f and ∇p at every particle, from the frozen fields.
     pub fn sample(&self, fluid: &FluidState, position: &[Vec3]) -> Vec<FluidAtParticle> {
+        let mut out = Vec::new();
+        self.sample_into(fluid, position, &mut out);
+        out
+    }
+
+    /// `sample` into a buffer that is reused from step to step.
+    pub fn sample_into(&self, fluid: &FluidState, position: &[Vec3], out: &mut Vec<FluidAtParticle>) {
         let fields = CellFields {
             velocity: &self.cell_velocity,
             fluid_fraction: &fluid.fluid_fraction,
             pressure_gradient: &self.cell_gradient,
             hydrostatic_gradient: self.hydrostatic_gradient,
         };
-        sample_at_particles(&self.plan.solver.grid, self.plan.kernel, &fields, position)
+        sample_at_particles(&self.plan.solver.grid, self.plan.kernel, &fields, position, out);
     }
 
     /// One fluid step of the plan's dt to the particles' current positions:
@@ -560,8 +571,9 @@ mod tests {
         let kernel = Kernel::Smooth { width: 0.008 };
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let a = one.install(|| sample_at_particles(&grid, kernel, &fields, &x));
-        let b = two.install(|| sample_at_particles(&grid, kernel, &fields, &x));
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        one.install(|| sample_at_particles(&grid, kernel, &fields, &x, &mut a));
+        two.install(|| sample_at_particles(&grid, kernel, &fields, &x, &mut b));
         assert_eq!(a, b);
     }
 }

@@ -160,7 +160,7 @@ impl Simulation {
                     })?;
                     *fluid = trial;
                 }
-                melt.local = coupling.sample(fluid, &p.position);
+                coupling.sample_into(fluid, &p.position, &mut melt.local);
                 Ok(())
             })?;
         }
