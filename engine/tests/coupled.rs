@@ -1,6 +1,7 @@
 //! A run coupled to the melt on a grid is deterministic like a DEM-only run:
-//! the same state hash for 1 and 2 threads, and a run restored from its
-//! checkpoint bytes (the melt's fields included) continues with the same bits.
+//! the same state hash for 1 and 2 threads (and a pinned one), and a run
+//! restored from its checkpoint bytes (the melt's fields included) continues
+//! with the same bits.
 
 use std::path::Path;
 
@@ -28,6 +29,12 @@ fn coupled_hashes_match_for_one_and_two_threads_and_across_a_restore() {
     run(&mut one, 300);
     run(&mut two, 300);
     assert_eq!(one.state().hash(), two.state().hash());
+    // Pinned: change only for a deliberate change of the coupled model, and
+    // say so in the commit (`mush run cases/bench_injection_quarter.toml --steps 300`).
+    assert_eq!(
+        one.state().hash().to_hex(),
+        "52f437fb527fdaa471c48c2fe5648e7c12c20891b0bb1ba145a63d5834ac1093"
+    );
 
     let restored = State::from_bytes(&checkpoint).unwrap();
     assert!(restored.fluid.is_some(), "the checkpoint carries the melt");
