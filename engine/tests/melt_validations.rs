@@ -83,3 +83,8 @@ fn a_bed_fluidises_near_the_minimum_fluidisation_velocity() {
 fn a_sphere_settling_on_a_grid_agrees_with_the_grid_free_speed() {
     assert_passes("settling_in_a_box");
 }
+
+#[test]
+fn a_suspension_is_carried_at_richardson_zaki_beside_walls_inlets_and_outlets() {
+    assert_passes("wall_cells");
+}
