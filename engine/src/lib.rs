@@ -16,6 +16,7 @@ pub mod budget;
 pub mod coupling;
 pub mod fluid;
 pub mod forces;
+pub mod held_drag;
 pub mod math;
 pub mod pair;
 pub mod record;

@@ -33,7 +33,7 @@ fn coupled_hashes_match_for_one_and_two_threads_and_across_a_restore() {
     // say so in the commit (`mush run cases/bench_injection_quarter.toml --steps 300`).
     assert_eq!(
         one.state().hash().to_hex(),
-        "30067b2a1997bbb423827f52b5d418515bc30b635a0d301751ed413e21c87b0b"
+        "88445f9e32cb76678f8877509a9db6f5e33a461ccef14587cf8e5f96a0efa9c7"
     );
 
     let restored = State::from_bytes(&checkpoint).unwrap();

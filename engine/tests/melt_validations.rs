@@ -102,7 +102,19 @@ fn a_sphere_settling_on_a_grid_agrees_with_the_grid_free_speed() {
     assert_passes("settling_in_a_box");
 }
 
+/// The 2D boxes of `mush validate wall_cells` (periodic and closed, both
+/// kernels, with and without an inlet floor); 3D is the same to three
+/// digits and runs under `mush validate`.
 #[test]
 fn a_suspension_is_carried_at_richardson_zaki_beside_walls_inlets_and_outlets() {
-    assert_passes("wall_cells");
+    use mush_engine::validate::wall_cells;
+    for v in wall_cells::variants().into_iter().filter(|v| v.dimension == 2) {
+        for c in wall_cells::checks(v).unwrap() {
+            assert!(
+                c.passed,
+                "{} measured {:e} (tol {:e}) {}",
+                c.quantity, c.measured, c.tolerance, c.note
+            );
+        }
+    }
 }

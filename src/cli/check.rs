@@ -67,7 +67,27 @@ pub fn main(args: Args) -> CliResult {
         out.display()
     );
     budget::check_disk(&scene, d.n_particles, 0, d.steps, &out)?;
+    if let Some(h) = mush_engine::held_drag::held_drag(&scene) {
+        println!(
+            "held drag         c·U = {:.3e} N at U = {:.3e} m/s: overlap c·U/k_n = {:.2e} d (1 % of d needs k_n ≥ {:.3e} N/m)",
+            h.force, h.speed, h.overlap_over_d, h.stiffness_for_one_percent
+        );
+    }
+    warn_if_contacts_cannot_hold(&scene);
     println!("scene hash        {}", scene.hash().to_hex());
     println!("ok");
     Ok(())
+}
+
+/// One warning on stderr when the scene's contacts cannot hold a crystal
+/// against the melt's drag within 1 % of d (`mush_engine::held_drag`).
+pub(super) fn warn_if_contacts_cannot_hold(scene: &mush_engine::Scene) {
+    if let Some(h) = mush_engine::held_drag::held_drag(scene).filter(|h| h.overlap_over_d > 0.01) {
+        eprintln!(
+            "warning: contact.kn = {:e} N/m cannot hold a crystal against the melt's drag within 1 % of d \
+             (c·U/k_n = {:.2e} d): the bed will move with the melt and held crystals overlap by about c·U/k_n; \
+             contact.kn ≥ {:.3e} N/m holds it",
+            scene.contact.kn, h.overlap_over_d, h.stiffness_for_one_percent
+        );
+    }
 }

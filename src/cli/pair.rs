@@ -33,6 +33,7 @@ pub fn main(args: Args) -> CliResult {
     })?;
     let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
     let scene = args.scene.load()?;
+    super::check::warn_if_contacts_cannot_hold(&scene);
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-pair", scene.name)));

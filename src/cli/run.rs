@@ -26,6 +26,7 @@ pub fn main(args: Args) -> CliResult {
     // Everything that can be wrong with the input is found before the run
     // directory is touched, so a bad scene leaves nothing behind.
     let scene = args.scene.load()?;
+    super::check::warn_if_contacts_cannot_hold(&scene);
     let out = args
         .out
         .or(scene.output.dir.clone())

@@ -1,4 +1,4 @@
-//! `mush validate [NAME] [--list] [--json] [--write FILE] [--tradeoff] [--calibrate]`:
+//! `mush validate [NAME] [--long] [--list] [--json] [--write FILE] [--tradeoff] [--calibrate]`:
 //! run the validations of the registry, print measured vs expected with the
 //! error, write their tables into a Markdown file's marked sections, and fail
 //! (exit code 1) when any misses its tolerance.
@@ -11,8 +11,11 @@ use super::CliResult;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// One validation (see --list); none: every quick validation.
+    /// One validation (see --list); none: every validation that is not long.
     pub name: Option<String>,
+    /// Without NAME: the long validations too.
+    #[arg(long)]
+    pub long: bool,
     /// List the validations and exit.
     #[arg(long)]
     pub list: bool,
@@ -48,7 +51,8 @@ pub struct Args {
 pub fn main(args: Args) -> CliResult {
     if args.list {
         for v in validate::all() {
-            println!("{:<10} {}", v.name, v.about);
+            let long = if v.long { " (long)" } else { "" };
+            println!("{:<10} {}{long}", v.name, v.about);
         }
         return Ok(());
     }
@@ -81,7 +85,7 @@ pub fn main(args: Args) -> CliResult {
             let names: Vec<&str> = validate::all().iter().map(|v| v.name).collect();
             format!("there is no validation \"{name}\"; valid: {}", names.join(", "))
         })?],
-        None => validate::all().iter().collect(),
+        None => validate::all().iter().filter(|v| args.long || !v.long).collect(),
     };
     let document = match &args.write {
         Some(path) => Some(Document::read(path, &chosen, args.name.is_some())?),

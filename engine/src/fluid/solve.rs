@@ -622,6 +622,24 @@ impl FluidSolver {
             }
         }
 
+        // A wall's no-slip on the suspension's volume flux ε u + Φ v_s
+        // (docs/physics-choices.md, "Side walls"): the friction c on the
+        // first tangential face acts on u + (Φ/ε) v_s, with v_s the
+        // particles' velocity at the end of the step as the drag's
+        // elimination predicts it, v_s = (R_s + K u)/a_s; without particles
+        // on the face, on u alone. Per face: (extra diagonal, right side)
+        // per unit c.
+        let wall_rule: Vec<(f64, f64)> = (0..n)
+            .map(|f| match solids {
+                Some((mass, drive)) if mass[f] > 0.0 => {
+                    let carried = (1.0 - eps[f]) / eps[f];
+                    let a_s = mass[f] / dt + drag[f];
+                    (1.0 + carried * drag[f] / a_s, -carried * drive[f] / a_s)
+                }
+                _ => (1.0, 0.0),
+            })
+            .collect();
+
         // Viscous links, each computed once from its lower node.
         for f in 0..n {
             let m = Grid::multi(&shape, f);
@@ -645,14 +663,18 @@ impl FluidSolver {
                     None if b != a => {
                         // Past the hi end of a non-periodic b: the wall ghost.
                         if kinds[f] == FaceKind::Interior && g.sides[b][1] != SideKind::Outlet {
-                            matrix.diag[f] += 2.0 * self.edge_viscosity(a, m, b, true, fraction) / h2;
+                            let c = 2.0 * self.edge_viscosity(a, m, b, true, fraction) / h2;
+                            matrix.diag[f] += c * wall_rule[f].0;
+                            rhs[f] += c * wall_rule[f].1;
                         }
                     }
                     None => {}
                 }
                 if b != a && m[b] == 0 && !g.periodic(b) {
                     if kinds[f] == FaceKind::Interior && g.sides[b][0] != SideKind::Outlet {
-                        matrix.diag[f] += 2.0 * self.edge_viscosity(a, m, b, false, fraction) / h2;
+                        let c = 2.0 * self.edge_viscosity(a, m, b, false, fraction) / h2;
+                        matrix.diag[f] += c * wall_rule[f].0;
+                        rhs[f] += c * wall_rule[f].1;
                     }
                 }
             }

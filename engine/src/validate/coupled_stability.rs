@@ -2,7 +2,8 @@
 //! viscosities: `cases/run1_smoke.toml`, `run2_smoke.toml` and `demo.toml`,
 //! each from its own prepared bed, at η ∈ {0.2, 10, 10³, 10⁴} Pa s, with the
 //! cell and the smooth kernel, and a fluid step every DEM step, every 67 and
-//! the scene's own (derived) one, for `SPAN` of simulated time each.
+//! the scene's own (derived) one, for `SPAN` of simulated time each
+//! (`coupled_stability_full`: for each scene's whole duration).
 //!
 //! Checked for each run:
 //! * the state stays finite and no fluid solve fails;
@@ -20,7 +21,7 @@
 
 use super::{scene, Check};
 use crate::forces::buoyancy::sphere_volume;
-use crate::forces::drag::{particle_drag_coefficient, DragInput};
+use crate::held_drag::held_drag;
 use crate::{Scene, Simulation};
 
 pub const VISCOSITIES: [f64; 4] = [0.2, 10.0, 1e3, 1e4];
@@ -43,8 +44,9 @@ pub struct Outcome {
     pub fluid_every: u64,
 }
 
-/// Run `scene` from `bed` for `SPAN`.
-pub fn run_one(scene: &Scene, bed: &crate::State) -> Result<Outcome, String> {
+/// Run `scene` from `bed` for `span` of simulated time (None: its whole
+/// duration).
+pub fn run_one(scene: &Scene, bed: &crate::State, span: Option<f64>) -> Result<Outcome, String> {
     let mut sim = Simulation::from_state(scene, bed.clone()).map_err(|e| e.to_string())?;
     let rho_f = scene.fluid.as_ref().map_or(0.0, |f| f.density);
     let g = scene.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -54,7 +56,9 @@ pub fn run_one(scene: &Scene, bed: &crate::State) -> Result<Outcome, String> {
         .sum();
     let d_min = sim.derived().min_diameter;
     let fluid_every = sim.fluid_coupling().map_or(0, |c| c.plan.every);
-    let steps = ((SPAN / sim.dt()).ceil() as u64).min(sim.derived().steps);
+    let steps = span.map_or(sim.derived().steps, |t| {
+        ((t / sim.dt()).ceil() as u64).min(sim.derived().steps)
+    });
     let (mut overlap, mut kinetic) = (0.0_f64, 0.0_f64);
     let mut failure = None;
     for _ in 0..steps {
@@ -74,42 +78,17 @@ pub fn run_one(scene: &Scene, bed: &crate::State) -> Result<Outcome, String> {
     })
 }
 
-/// c·U/(k_n·0.01 d_max): the melt's drag on a crystal held at the packing
-/// limit at the scene's speed over the force that overlaps it by 1 % of d.
-fn drag_over_contact(scene: &Scene) -> f64 {
-    let (Some(f), Some(g)) = (scene.fluid.as_ref(), scene.fluid.as_ref().and_then(|f| f.grid.as_ref())) else {
-        return 0.0;
-    };
-    let d = scene
-        .species
-        .iter()
-        .flat_map(|s| s.diameter.diameters().unwrap_or_default())
-        .fold(0.0, f64::max);
-    let law = scene.drag.clone().unwrap_or_default().law;
-    let c = particle_drag_coefficient(
-        law,
-        &DragInput {
-            diameter: d,
-            fluid_fraction: 1.0 - g.packing_limit,
-            viscosity: f.viscosity,
-            fluid_density: f.density,
-            slip_speed: 0.0,
-        },
-    );
-    let buoyant = scene
-        .species
-        .iter()
-        .map(|s| (s.density - f.density).abs())
-        .fold(0.0, f64::max);
-    let gravity = scene.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let stokes = buoyant * gravity * d * d / (18.0 * f.viscosity);
-    // A held crystal sees the inlet's melt at its interstitial speed U/ε.
-    let inlet = g.inlet.iter().map(|i| i.speed).fold(0.0, f64::max) / (1.0 - g.packing_limit);
-    let speed = if inlet > 0.0 { inlet } else { stokes };
-    c * speed / (scene.contact.kn * 0.01 * d)
+/// Every case for `SPAN`.
+pub fn run() -> Result<Vec<Check>, String> {
+    checks_over(Some(SPAN))
 }
 
-pub fn run() -> Result<Vec<Check>, String> {
+/// Every case for its scene's whole duration.
+pub fn run_full() -> Result<Vec<Check>, String> {
+    checks_over(None)
+}
+
+fn checks_over(span: Option<f64>) -> Result<Vec<Check>, String> {
     let mut checks = Vec::new();
     for (name, text) in CASES {
         let origin = format!("cases/{name}.toml");
@@ -128,7 +107,7 @@ pub fn run() -> Result<Vec<Check>, String> {
                     let s = scene(text, &origin, &o)?;
                     let schedule = every.map_or("derived".to_string(), |k| k.to_string());
                     let at = format!("{name}, {kernel}, η = {eta:e} Pa s, fluid every {schedule}");
-                    let outcome = match run_one(&s, &bed) {
+                    let outcome = match run_one(&s, &bed, span) {
                         Ok(o) => o,
                         Err(e) => {
                             // A schedule beyond the derived limit is refused before the run.
@@ -151,7 +130,7 @@ pub fn run() -> Result<Vec<Check>, String> {
                     ));
                     // 1 % of d, or the overlap at which the contacts carry the
                     // melt's drag on a held crystal when that is larger.
-                    let ratio = drag_over_contact(&s);
+                    let ratio = held_drag(&s).map_or(0.0, |h| h.overlap_over_d / 0.01);
                     checks.push(Check::absolute(
                         format!("{at}: max overlap/d"),
                         outcome.max_overlap_over_d,

@@ -93,11 +93,28 @@ pub struct Validation {
     pub name: &'static str,
     pub about: &'static str,
     pub run: fn() -> Result<Vec<Check>, String>,
+    /// Long (tens of minutes on two cores): run only when named or with
+    /// `mush validate --long`.
+    pub long: bool,
 }
 
 impl Validation {
     pub const fn new(name: &'static str, about: &'static str, run: fn() -> Result<Vec<Check>, String>) -> Self {
-        Validation { name, about, run }
+        Validation {
+            name,
+            about,
+            run,
+            long: false,
+        }
+    }
+
+    pub const fn long(name: &'static str, about: &'static str, run: fn() -> Result<Vec<Check>, String>) -> Self {
+        Validation {
+            name,
+            about,
+            run,
+            long: true,
+        }
     }
 }
 
@@ -120,10 +137,11 @@ const REGISTRY: &[Validation] = {
         V::new("brinkman", "the channel filled with a fixed porous medium: the Brinkman profile on 16–256 cells across and its Darcy core", channel::brinkman_checks),
         V::new("ergun", "a fixed packed bed of spheres deposited on the grid: the Ergun (1952) pressure drop at Re_p = 0.03…0.9, three kernels", ergun::run),
         V::new("batch_settling", "uniform suspension settling in a closed box, coupled to the melt on a grid: U/U_Stokes vs ε_f = 0.5…0.95 against Richardson–Zaki ε_f^4.65 (Wen–Yu)", batch_settling::run),
-        V::new("wall_cells", "the batch-settling suspension at ε_f = 0.6 in every cell row and cell, floor, lid, inlet and outlet rows included: 2D and 3D, both kernels, within 5 % of Richardson–Zaki (closed boxes shown)", wall_cells::run),
+        V::new("wall_cells", "the batch-settling suspension at ε_f = 0.6 in every cell row and cell, floor, lid, inlet and outlet rows included: 2D and 3D, both kernels, within 5 % of Richardson–Zaki relative to the mixture's flux, in periodic and closed boxes", wall_cells::run),
         V::new("settling_in_a_box", "the lone settling sphere with its melt solved on a grid agrees with the grid-free speed for cells of 10 and 20 diameters", settling_in_a_box::run),
         V::new("fluidisation", "a crystal bed on an inlet floor: fixed-bed pressure drop of the drag law below U_mf, at rest at 0.8 U_mf, lifting at 1.2 U_mf with the drop carrying its weight", fluidisation::run),
         V::new("coupled_stability", "the coupled step (grid + drag + films + contacts) on run1_smoke, run2_smoke and demo at η = 0.2…1e4 Pa s, both kernels, a fluid step every 1, 67 and the derived number of DEM steps: finite, bounded energy, overlaps < 1 % of d", coupled_stability::run),
+        V::long("coupled_stability_full", "coupled_stability for each scene's whole duration (run1_smoke 0.05 s, run2_smoke 0.1 s, demo 1 s)", coupled_stability::run_full),
         V::new("extremes", "η ∈ {10, 1e3, 1e4} Pa s, d ∈ {1e-4, 5e-3} m, a bed at Φ/Φmax = 0.99999: stable implicit, explicit refused", extremes::run),
     ]
 };

@@ -20,18 +20,20 @@
 //! interior (3D, periodic, cell binning): 1.77× in the floor and lid rows,
 //! 0.90× next to them (docs/validation.md).
 //!
-//! A closed box is 6 cells wide, and its figures are shown, not enforced: the
-//! melt's no-slip at the side walls (a friction 2εη/h² on the first
-//! tangential face) slows the counterflow beside them, and since nothing in
-//! model A but the melt's viscosity resists a circulation of the suspension
-//! as a whole, the crystals sink beside the walls and rise in the middle
-//! relative to the mean: 10–40 % per cell while the rows stay within
-//! 0.1–5.3 %. With free-slip side walls (measured by dropping the wall
-//! friction) every cell of the closed boxes is within 0.1 %, so the
-//! sampling beside the sides is right there too; what is left is the wall
-//! model: the Brinkman layer that the no-slip really forms
-//! (√(εη/K) ≈ 0.15 d here) is far thinner than a cell, and model A has no
-//! stress of the crystals to resist the circulation.
+//! A closed box is 6 cells wide. Its side walls hold the suspension's volume
+//! flux ε u + Φ v_s to rest (`fluid/solve.rs`, `momentum_system`), so in a
+//! closed box (j = 0 everywhere) they exert no force on the uniform state,
+//! and every cell must settle at Richardson–Zaki once the start-up
+//! transient, a circulation of the whole suspension that only the melt's
+//! viscosity damps, has decayed: the speeds are read after
+//! `RELAXATION_TIMES` of the mixture's slowest viscous mode across the box,
+//! ρ_mix W²/(π² ε η). With an inlet floor the mixture itself flows up
+//! (j = U_inlet on average), the side walls hold it back, and j takes a
+//! profile across the box; Richardson–Zaki is a statement about the slip
+//! relative to the *local* flux, j_local − v = ε (u_f − v), which is checked
+//! in every cell of every box; the slip relative to the mean flux is checked
+//! too where the mean is the local flux (laterally periodic boxes, closed
+//! boxes without an inlet) and shown for a closed box over an inlet.
 
 use super::batch_settling::{lattice_spacing, SCENE, WEN_YU_EXPONENT};
 use super::{scene, simulation, Check};
@@ -44,6 +46,10 @@ const INLET_FRACTION: f64 = 0.5;
 
 /// Tolerance on each row's speed.
 pub const TOLERANCE: f64 = 0.05;
+
+/// How many e-folding times of the mixture's slowest viscous mode pass
+/// before the speeds are read (a start-up circulation decays to e⁻⁵ ≈ 0.7 %).
+const RELAXATION_TIMES: f64 = 5.0;
 
 /// One configuration of the box.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,14 +98,18 @@ pub fn variants() -> Vec<Variant> {
     out
 }
 
-/// The crystals' mean (j − v_y) over the Richardson–Zaki speed
-/// U_Stokes ε_f^4.65.
+/// The crystals' mean slip over the Richardson–Zaki speed U_Stokes ε_f^4.65.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
-    /// Per cell row, floor to lid.
+    /// Slip relative to the mean volume flux, j − v_y, per cell row, floor to lid.
     pub rows: Vec<f64>,
     /// Of the cell farthest from 1.
     pub worst_cell: f64,
+    /// Slip relative to the local volume flux, ε_f (u_f − v)_y, per cell
+    /// row, floor to lid.
+    pub local_rows: Vec<f64>,
+    /// Of the cell farthest from 1.
+    pub local_worst_cell: f64,
 }
 
 /// Run one variant.
@@ -138,49 +148,71 @@ pub fn measure(v: Variant) -> Result<Measured, String> {
             size[0], size[2]
         ));
     }
+    let particle_fraction = 1.0 - FLUID_FRACTION;
+    let mixture_density = particle_fraction * probe.species[0].density + FLUID_FRACTION * fluid.density;
+    let relaxation =
+        mixture_density * size[0] * size[0] / (std::f64::consts::PI.powi(2) * FLUID_FRACTION * fluid.viscosity);
+    let duration = probe
+        .numerics
+        .duration
+        .unwrap_or(0.0)
+        .max(RELAXATION_TIMES * relaxation);
+    overrides.push(format!("numerics.duration={duration:e}"));
     let scene = scene(SCENE, "cases/validate_batch_settling.toml", &overrides)?;
     let mut sim = simulation(&scene)?;
     for _ in 0..sim.derived().steps {
         sim.try_step().map_err(|e| e.to_string())?;
     }
     let p = &sim.state().particles;
+    let melt = sim.fluid_at_particles();
     let h = size[0] / cells[0] as f64;
     let cell_count = cells.iter().product::<usize>();
-    let mut sum = vec![0.0; cell_count];
+    let mut mean_slip = vec![0.0; cell_count];
+    let mut local_slip = vec![0.0; cell_count];
     let mut count = vec![0usize; cell_count];
     for k in 0..p.len() {
         let m = [0, 1, 2].map(|a| ((p.position[k][a] / h).floor().max(0.0) as usize).min(cells[a] - 1));
         let c = m[0] + cells[0] * (m[1] + cells[1] * m[2]);
-        sum[c] += inlet_speed - p.velocity[k].y;
+        mean_slip[c] += inlet_speed - p.velocity[k].y;
+        local_slip[c] += melt[k].fluid_fraction * (melt[k].velocity.y - p.velocity[k].y);
         count[c] += 1;
     }
     if count.contains(&0) {
         return Err(format!("a cell holds no crystal: {count:?}"));
     }
-    let rows = (0..rows)
-        .map(|j| {
-            let in_row = |c: &usize| (c / cells[0]) % cells[1] == j;
-            let total: f64 = (0..cell_count).filter(in_row).map(|c| sum[c]).sum();
-            let n: usize = (0..cell_count).filter(in_row).map(|c| count[c]).sum();
-            total / n as f64 / hindered
-        })
-        .collect();
-    let worst_cell = (0..cell_count)
-        .map(|c| sum[c] / count[c] as f64 / hindered)
-        .max_by(|a, b| (a - 1.0).abs().total_cmp(&(b - 1.0).abs()))
-        .expect("cells");
-    Ok(Measured { rows, worst_cell })
+    let by_row = |sum: &[f64]| -> Vec<f64> {
+        (0..rows)
+            .map(|j| {
+                let in_row = |c: &usize| (c / cells[0]) % cells[1] == j;
+                let total: f64 = (0..cell_count).filter(in_row).map(|c| sum[c]).sum();
+                let n: usize = (0..cell_count).filter(in_row).map(|c| count[c]).sum();
+                total / n as f64 / hindered
+            })
+            .collect()
+    };
+    let worst = |sum: &[f64]| -> f64 {
+        (0..cell_count)
+            .map(|c| sum[c] / count[c] as f64 / hindered)
+            .max_by(|a, b| (a - 1.0).abs().total_cmp(&(b - 1.0).abs()))
+            .expect("cells")
+    };
+    Ok(Measured {
+        rows: by_row(&mean_slip),
+        worst_cell: worst(&mean_slip),
+        local_rows: by_row(&local_slip),
+        local_worst_cell: worst(&local_slip),
+    })
 }
 
 /// The checks of one variant: its floor row, its lid row, the worst of the
-/// rows between (every row's ratio in the note) and its worst cell. A closed
-/// box's checks are shown, not enforced: the melt's no-slip at its side
-/// walls drives a circulation of the whole suspension (module doc).
+/// rows between (every row's ratio in the note) and its worst cell, for the
+/// slip relative to the mean flux and (the worst row and cell) relative to
+/// the local flux. Over an inlet in a closed box the mean-flux checks are
+/// shown, not enforced: the side walls give the rising mixture a profile
+/// (module doc).
 pub fn checks(v: Variant) -> Result<Vec<Check>, String> {
-    let Measured {
-        rows: ratios,
-        worst_cell,
-    } = measure(v)?;
+    let m = measure(v)?;
+    let ratios = &m.rows;
     let last = ratios.len() - 1;
     let inner = (1..last)
         .max_by(|&a, &b| (ratios[a] - 1.0).abs().total_cmp(&(ratios[b] - 1.0).abs()))
@@ -190,14 +222,18 @@ pub fn checks(v: Variant) -> Result<Vec<Check>, String> {
     let label = v.label();
     let floor = if v.inlet { "inlet row" } else { "floor row" };
     let lid = if v.inlet { "outlet row" } else { "lid row" };
-    let (tolerance, cell_note) = if v.closed {
+    let (tolerance, cell_note) = if v.closed && v.inlet {
         (
             f64::INFINITY,
-            "side walls' no-slip drives a circulation; free-slip sides: 0.1 %",
+            "the side walls hold the rising mixture back: j has a profile",
         )
     } else {
         (TOLERANCE, "")
     };
+    let local = &m.local_rows;
+    let worst_local_row = (0..local.len())
+        .max_by(|&a, &b| (local[a] - 1.0).abs().total_cmp(&(local[b] - 1.0).abs()))
+        .ok_or("no rows")?;
     Ok(vec![
         Check::relative(format!("{label}: {floor}"), ratios[0], 1.0, tolerance, &note),
         Check::relative(
@@ -208,7 +244,21 @@ pub fn checks(v: Variant) -> Result<Vec<Check>, String> {
             "",
         ),
         Check::relative(format!("{label}: {lid}"), ratios[last], 1.0, tolerance, ""),
-        Check::relative(format!("{label}: worst cell"), worst_cell, 1.0, tolerance, cell_note),
+        Check::relative(format!("{label}: worst cell"), m.worst_cell, 1.0, tolerance, cell_note),
+        Check::relative(
+            format!("{label}: local slip, worst row ({})", worst_local_row + 1),
+            local[worst_local_row],
+            1.0,
+            TOLERANCE,
+            "ε_f (u_f − v)/U_RZ",
+        ),
+        Check::relative(
+            format!("{label}: local slip, worst cell"),
+            m.local_worst_cell,
+            1.0,
+            TOLERANCE,
+            "",
+        ),
     ])
 }
 
