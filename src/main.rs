@@ -25,6 +25,8 @@ enum Command {
     Resume(cli::resume::Args),
     /// Run variants of one scene key from the same prepared initial state.
     Pair(cli::pair::Args),
+    /// Run N realizations (seeds of the initial bed) of a pair; resumable.
+    Ensemble(cli::ensemble::Args),
     /// Print one recorded step (summary and particle frame) as JSON.
     Dump(cli::dump::Args),
     /// Validate a scene and print what it derives (N, t_c, dt, limits, memory).
@@ -39,7 +41,7 @@ enum Command {
     Theory(cli::theory::Args),
     /// A group's grain-scale metrics from a recorded run: table, time series, force diagram, snapshots.
     Analyze(cli::analyze::Args),
-    /// The paper's run metrics from a recorded run or pair: bed front and wavelength, plume, cavity, vortices, delays.
+    /// The paper's run metrics from a recorded run, pair or ensemble: bed front and wavelength, plume, cavity, vortices, delays.
     Metrics(cli::metrics::Args),
     /// Export a recorded run for other tools: `export vtk RUN` writes ParaView files.
     Export(cli::export::Args),
@@ -74,6 +76,7 @@ fn dispatch(command: Command) -> cli::CliResult {
         Command::Replay(args) => cli::replay::main(args),
         Command::Resume(args) => cli::resume::main(args),
         Command::Pair(args) => cli::pair::main(args),
+        Command::Ensemble(args) => cli::ensemble::main(args),
         Command::Dump(args) => cli::dump::main(args),
         Command::Check(args) => cli::check::main(args),
         Command::Cases(args) => cli::cases::main(args),

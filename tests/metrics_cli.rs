@@ -6,63 +6,12 @@
 
 mod common;
 
+use common::front::record;
 use common::ok;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn path(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// The synthetic scene: d = 1 mm crystals 1.2 mm apart (surface gap 0.2 mm) over 24 columns of
-/// 1.2 mm; the bed's rows at 46.6 … 57.4 mm, two more rows (44.2, 45.4 mm) under columns 0–2,
-/// 6–8, 12–14 and 18–20; the block (4 × 4 crystals, bottom row at 38 mm) falls at `speed`.
-fn scene(speed: f64) -> String {
-    let mut s = format!(
-        r#"
-name = "synthetic_front"
-gravity = [0.0, 0.0, 0.0]
-[domain]
-dimension = 2
-lo = [0.0, 0.0, 0.0]
-hi = [0.0288, 0.06, 0.001]
-[[species]]
-name = "crystal"
-density = 2500.0
-diameter = 1e-3
-[[initial.region]]
-kind = "lattice"
-species = "crystal"
-spacing = 0.0012
-first = [0.0006, 0.0466, 0.0005]
-counts = [24, 10, 1]
-[[initial.region]]
-kind = "lattice"
-species = "crystal"
-spacing = 0.0012
-first = [0.0126, 0.038, 0.0005]
-counts = [4, 4, 1]
-velocity = {{ kind = "uniform", value = [0.0, {v}, 0.0] }}
-"#,
-        v = -speed
-    );
-    for b in 0..4 {
-        s.push_str(&format!(
-            "[[initial.region]]\nkind = \"lattice\"\nspecies = \"crystal\"\nspacing = 0.0012\nfirst = [{}, 0.0442, 0.0005]\ncounts = [3, 2, 1]\n",
-            0.0006 + 0.0072 * b as f64
-        ));
-    }
-    s.push_str(
-        "[contact]\nkn = 1.0\nen = 0.7\nfriction = 0.3\n[numerics]\ndt = 1e-4\nsteps = 2000\n[output]\nevery = 50\n",
-    );
-    s
-}
-
-fn record(dir: &Path, name: &str, speed: f64) -> PathBuf {
-    let file = dir.join(format!("{name}.toml"));
-    std::fs::write(&file, scene(speed)).unwrap();
-    let run = dir.join(name);
-    ok(&["run", path(&file), "--out", path(&run)]);
-    run
 }
 
 fn json(path: &Path) -> serde_json::Value {

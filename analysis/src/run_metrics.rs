@@ -491,34 +491,46 @@ pub struct PairDelays {
     pub levels: Vec<LevelDelays>,
 }
 
-fn level_delays(metric: &str, a: &[(f64, f64)], b: &[(f64, f64)], rising: bool, count: usize) -> LevelDelays {
-    let finite = |s: &[(f64, f64)]| s.iter().map(|p| p.1).filter(|v| v.is_finite()).collect::<Vec<_>>();
-    let (fa, fb) = (finite(a), finite(b));
-    let extreme = |v: &[f64], max: bool| {
-        v.iter()
-            .copied()
-            .fold(if max { f64::NEG_INFINITY } else { f64::INFINITY }, |x, y| {
-                if max {
-                    x.max(y)
-                } else {
-                    x.min(y)
-                }
-            })
-    };
-    let mut levels = Vec::new();
-    if !fa.is_empty() && !fb.is_empty() {
-        // From the later start to the nearer end of the two runs' ranges, in the direction of motion.
-        let (start, end) = if rising {
-            (fa[0].max(fb[0]), extreme(&fa, true).min(extreme(&fb, true)))
-        } else {
-            (fa[0].min(fb[0]), extreme(&fa, false).max(extreme(&fb, false)))
+/// `count` levels between what every series reaches, in the direction of motion: from the
+/// latest start to the nearest end of their ranges (none when the ranges do not overlap).
+pub fn common_levels(series: &[&[(f64, f64)]], rising: bool, count: usize) -> Vec<f64> {
+    let mut start: Option<f64> = None;
+    let mut end: Option<f64> = None;
+    for s in series {
+        let finite: Vec<f64> = s.iter().map(|p| p.1).filter(|v| v.is_finite()).collect();
+        let Some(&first) = finite.first() else {
+            return Vec::new();
         };
-        if (rising && end > start) || (!rising && end < start) {
-            levels = (1..=count)
-                .map(|k| start + (end - start) * k as f64 / count as f64)
-                .collect();
-        }
+        let reach = if rising {
+            finite.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            finite.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        let (s0, e0) = match (start, end) {
+            (None, None) => (first, reach),
+            (Some(a), Some(b)) if rising => (a.max(first), b.min(reach)),
+            (Some(a), Some(b)) => (a.min(first), b.max(reach)),
+            _ => unreachable!("start and end are set together"),
+        };
+        start = Some(s0);
+        end = Some(e0);
     }
+    match (start, end) {
+        (Some(start), Some(end)) if (rising && end > start) || (!rising && end < start) => (1..=count)
+            .map(|k| start + (end - start) * k as f64 / count as f64)
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// The first time each of two series reaches each level, and the delay second − first.
+pub fn level_delays_at(
+    metric: &str,
+    a: &[(f64, f64)],
+    b: &[(f64, f64)],
+    rising: bool,
+    levels: Vec<f64>,
+) -> LevelDelays {
     let first: Vec<Option<f64>> = levels.iter().map(|&l| crossing_time(a, l, rising)).collect();
     let second: Vec<Option<f64>> = levels.iter().map(|&l| crossing_time(b, l, rising)).collect();
     let delay = first
@@ -535,6 +547,27 @@ fn level_delays(metric: &str, a: &[(f64, f64)], b: &[(f64, f64)], rising: bool, 
     }
 }
 
+fn level_delays(metric: &str, a: &[(f64, f64)], b: &[(f64, f64)], rising: bool, count: usize) -> LevelDelays {
+    level_delays_at(metric, a, b, rising, common_levels(&[a, b], rising, count))
+}
+
+/// The (time, height) series of a run's plume front, bed front median and cavity roof (empty
+/// without a cavity), with the direction each moves in (`true`: rising).
+pub fn level_series(c: &Computed) -> [(&'static str, Vec<(f64, f64)>, bool); 3] {
+    let series = |g: fn(&FrameMetrics) -> f64| c.frames.iter().map(|m| (m.time, g(m))).collect::<Vec<_>>();
+    let roof = c.cavity.as_ref().map_or(Vec::new(), |cav| {
+        cav.points
+            .iter()
+            .map(|p| (p.time, p.height.unwrap_or(f64::NAN)))
+            .collect()
+    });
+    [
+        ("plume_front", series(|m| m.plume_front), false),
+        ("front_median", series(|m| m.front_median), false),
+        ("cavity_roof", roof, true),
+    ]
+}
+
 /// The delays between two computed runs.
 pub fn delays(pair: &str, key: &str, names: [&str; 2], a: &Computed, b: &Computed) -> PairDelays {
     let event = |metric: &str, g: fn(&Events) -> Option<f64>| {
@@ -546,34 +579,14 @@ pub fn delays(pair: &str, key: &str, names: [&str; 2], a: &Computed, b: &Compute
             delay: x.zip(y).map(|(x, y)| y - x),
         }
     };
-    let series =
-        |c: &Computed, g: fn(&FrameMetrics) -> f64| c.frames.iter().map(|m| (m.time, g(m))).collect::<Vec<_>>();
-    let roof = |c: &Computed| -> Vec<(f64, f64)> {
-        c.cavity.as_ref().map_or(Vec::new(), |cav| {
-            cav.points
-                .iter()
-                .map(|p| (p.time, p.height.unwrap_or(f64::NAN)))
-                .collect()
-        })
-    };
-    let mut levels = vec![
-        level_delays(
-            "plume_front",
-            &series(a, |m| m.plume_front),
-            &series(b, |m| m.plume_front),
-            false,
-            10,
-        ),
-        level_delays(
-            "front_median",
-            &series(a, |m| m.front_median),
-            &series(b, |m| m.front_median),
-            false,
-            10,
-        ),
-    ];
-    if a.cavity.is_some() && b.cavity.is_some() {
-        levels.push(level_delays("cavity_roof", &roof(a), &roof(b), true, 10));
+    let (sa, sb) = (level_series(a), level_series(b));
+    let mut levels = Vec::new();
+    for ((metric, x, rising), (_, y, _)) in sa.iter().zip(&sb) {
+        // The cavity roof only when both runs have a cavity.
+        if *metric == "cavity_roof" && (a.cavity.is_none() || b.cavity.is_none()) {
+            continue;
+        }
+        levels.push(level_delays(metric, x, y, *rising, 10));
     }
     PairDelays {
         pair: pair.into(),

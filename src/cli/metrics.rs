@@ -1,17 +1,23 @@
-//! `mush metrics RUN|PAIR`: the paper's run metrics (bed front and its wavelength, plume,
-//! cavity, granular vortices) from a recorded run's files alone; for the output directory of
-//! `mush pair`, both variants' metrics and the delay of each between them.
+//! `mush metrics RUN|PAIR|ENSEMBLE`: the paper's run metrics (bed front and its wavelength,
+//! plume, cavity, granular vortices) from a recorded run's files alone; for the output
+//! directory of `mush pair`, both variants' metrics and the delay of each between them; for
+//! that of `mush ensemble`, every metric's spread over the realizations and each delay's
+//! tests.
 
 use std::path::PathBuf;
 
 use mush_analysis::bed_metrics::{BedParams, Events};
+use mush_analysis::ensemble_members::is_ensemble;
+use mush_analysis::ensemble_metrics::{ensemble_metrics, EnsembleMetrics};
+use mush_analysis::ensemble_stats::{display_unit, spread_text, verdict};
 use mush_analysis::run_metrics::{default_out_dir, is_pair, metrics, pair_metrics, MetricsOptions};
 
 use super::CliResult;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// A run directory (written by `mush run`) or a pair directory (written by `mush pair`).
+    /// A run directory (written by `mush run`), a pair directory (`mush pair`) or an ensemble
+    /// directory (`mush ensemble`).
     pub dir: PathBuf,
     /// Output directory (default: <DIR>-metrics beside it).
     #[arg(long)]
@@ -46,6 +52,33 @@ fn print_events(e: &Events) {
     println!("cavity roof at the bed top    {}", time(e.cavity_reaches_top));
 }
 
+fn print_ensemble(e: &EnsembleMetrics) {
+    println!(
+        "ensemble {}: {} members, {} against {}{}",
+        e.ensemble,
+        e.members.len(),
+        e.conditions[1],
+        e.conditions[0],
+        if e.unfinished.is_empty() {
+            String::new()
+        } else {
+            format!(" ({} unfinished, not analysed)", e.unfinished.len())
+        }
+    );
+    for s in &e.metrics {
+        let (scale, unit) = display_unit(&s.unit);
+        let at = s.level.map_or(String::new(), |h| format!(" at {:.3} mm", 1e3 * h));
+        println!(
+            "  {:<20} {}{at} ({unit}): {} | {}",
+            s.metric,
+            "",
+            spread_text(&s.conditions[0], scale),
+            spread_text(&s.conditions[1], scale)
+        );
+        println!("  {:<20} difference {}", "", verdict(&s.difference, scale, unit));
+    }
+}
+
 pub fn main(args: Args) -> CliResult {
     let positive = [
         args.link_gap >= 0.0,
@@ -70,7 +103,10 @@ pub fn main(args: Args) -> CliResult {
         every: args.every,
     };
     let out = args.out.clone().unwrap_or_else(|| default_out_dir(&args.dir));
-    if is_pair(&args.dir) {
+    if is_ensemble(&args.dir) {
+        let e = ensemble_metrics(&args.dir, &out, &options).map_err(|e| e.to_string())?;
+        print_ensemble(&e);
+    } else if is_pair(&args.dir) {
         let d = pair_metrics(&args.dir, &out, &options).map_err(|e| e.to_string())?;
         println!(
             "pair {} ({}): {} against {}",

@@ -10,6 +10,7 @@ pub mod cases;
 pub mod check;
 pub mod demo;
 pub mod dump;
+pub mod ensemble;
 pub mod export;
 pub mod metrics;
 pub mod pair;

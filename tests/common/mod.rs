@@ -2,6 +2,8 @@
 //! temporary directory per test. Each test binary uses a part of it.
 #![allow(dead_code)]
 
+pub mod front;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
