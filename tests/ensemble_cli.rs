@@ -49,8 +49,8 @@ fn an_ensemble_of_synthetic_members_has_the_known_delays_spread_and_verdict() {
     // Three members; in each, the first run's block falls at 0.1 m/s and the second's at
     // 0.05, 0.0625 and 0.08 m/s. The block's bottom starts at 38 mm: onset (10 d̄ = 10 mm below
     // the front's median, 45.4 mm) after a 2.6 mm drop, half the 60 mm tank after 8 mm; so the
-    // delays are 2.6 mm/v − 0.026 s and 8 mm/v − 0.08 s, and at a level h of the plume front
-    // (38 mm − h)(1/v − 1/0.1).
+    // delays are 2.6 mm/v − 0.026 s and 8 mm/v − 0.08 s, and when the plume front has moved
+    // down by Δ, Δ (1/v − 1/0.1).
     let dir = common::temp_dir("ensemble", "synthetic");
     let ens = dir.join("ens");
     let speeds = [0.05, 0.0625, 0.08];
@@ -115,19 +115,19 @@ fn an_ensemble_of_synthetic_members_has_the_known_delays_spread_and_verdict() {
     let half = &metric(&e, "plume_half_tank")["difference"];
     assert_eq!(half["exceeds_two_standard_errors"], true);
     assert_eq!(half["exceeds_scatter"], true);
-    // Every level of the plume front that all six runs reach.
+    // Every distance the plume front moves in all six runs.
     let mut checked = 0;
     for m in e["metrics"].as_array().unwrap() {
         if m["series"] != "plume_front" || m["difference"]["difference"]["n"] != 3 {
             continue;
         }
-        let drop = 0.038 - m["level"].as_f64().unwrap();
+        let drop = m["displacement"].as_f64().unwrap();
         let (mean, sd) = mean_sd(&speeds.map(|v| drop / v - drop / 0.1));
         close(&m["difference"]["difference"]["mean"], mean, 1e-9);
         close(&m["difference"]["difference"]["sd"], sd, 1e-9);
         checked += 1;
     }
-    assert!(checked >= 9, "{checked} plume-front levels reached by every run");
+    assert!(checked >= 9, "{checked} plume-front distances reached by every run");
 
     // The table: one row per member, condition and metric; the difference rows are the delays.
     let file = std::fs::File::open(out.join("ensemble.parquet")).unwrap();
@@ -327,6 +327,6 @@ fn a_tiny_ensemble_runs_resumes_and_keeps_what_is_not_its_own() {
         .iter()
         .filter(|m| m["series"] == "cavity_roof")
         .count();
-    assert_eq!(roof, 10, "the cavity roof's levels");
+    assert_eq!(roof, 10, "the cavity roof's distances");
     assert!(out.join("delays.svg").is_file());
 }

@@ -5,15 +5,19 @@
 //!
 //! The metrics of a member's runs are those of `mush metrics RUN` ([`crate::run_metrics`]):
 //! the events (plume onset, plume at half the tank, cavity roof at the bed top), the last
-//! dominant wavelength and the largest amplitude of the front, the cavity's rise speed, and the
-//! time each run first reaches each of ten levels of its plume front, bed front median and
-//! cavity roof (`plume_front_level01` … `_level10`, their heights in `ensemble.json`) — levels common to every run of the ensemble (between the latest start and the
-//! nearest end of all their ranges), so that every member is measured at the same heights.
+//! dominant wavelength and the largest amplitude of the front, the cavity's rise speed, and,
+//! for the plume front, the bed front median and the cavity roof, the time each run has first
+//! moved by Δ from where it started (the fronts down, the roof up) at ten Δ up to the smallest
+//! total movement of every run of the ensemble (`front_median_moved01` … `_moved10`, each Δ
+//! in `ensemble.json` `displacement`), and the furthest each has moved (`…_moved_furthest`, m).
+//! Displacements, not heights: the realizations start at
+//! different heights (the two runs of a member at the same), and in a short run the fronts
+//! move less than that scatter, so no height is reached by every run.
 //!
 //! Outputs: `ensemble.json`, `ensemble.parquet` (one row per member, condition and metric:
 //! `member`, `seed`, `condition`, `metric`, `value`, null where a run does not reach it; the
-//! condition `difference` holds second − first), `delays.svg` (the level delays against
-//! height with error bars), `event_delays.svg` (when a member reaches an event in both runs),
+//! condition `difference` holds second − first), `delays.svg` (the delays against the
+//! displacement, with error bars), `event_delays.svg` (when a member reaches an event in both runs),
 //! `index.html`.
 
 use std::path::Path;
@@ -30,11 +34,11 @@ use crate::bed_metrics::{crossing_time, BedParams};
 use crate::ensemble_members::EnsembleMembers;
 use crate::ensemble_stats::{difference, display_unit, spread, verdict, Difference, Spread};
 use crate::figure_index::{index_html, Entry};
-use crate::plots::{Annotation, Axis, Color, Mark, Series, XyChart};
+use crate::plots::{literal, Annotation, Axis, Color, Mark, Series, XyChart};
 use crate::run_analysis::AnalyzeError;
 use crate::run_metrics::{common_levels, compute, level_series, pair_runs, Computed, MetricsOptions};
 
-/// Levels per level metric.
+/// Displacements per moving series.
 const LEVELS: usize = 10;
 
 /// One metric's statistics over the ensemble.
@@ -42,10 +46,10 @@ const LEVELS: usize = 10;
 pub struct MetricStats {
     pub metric: String,
     pub unit: String,
-    /// For a level metric, its series (`plume_front`, `front_median`, `cavity_roof`) and the
-    /// level (m above the floor).
+    /// For a displacement metric, its series (`plume_front`, `front_median`, `cavity_roof`)
+    /// and the displacement Δ from the run's first value (m).
     pub series: Option<String>,
-    pub level: Option<f64>,
+    pub displacement: Option<f64>,
     /// The spread in each condition, over the members that define the metric there.
     pub conditions: Vec<Spread>,
     /// second − first over the members that define it in both.
@@ -83,7 +87,7 @@ fn statistics() -> Vec<String> {
     ]
 }
 
-/// The scalar metrics of a run, with their units (the level metrics are added by the caller).
+/// The scalar metrics of a run, with their units (the displacement metrics are added by the caller).
 fn scalar_metrics(c: &Computed) -> Vec<(&'static str, &'static str, Option<f64>)> {
     let s = &c.summary;
     vec![
@@ -104,6 +108,25 @@ fn scalar_metrics(c: &Computed) -> Vec<(&'static str, &'static str, Option<f64>)
     ]
 }
 
+/// A run's plume front, bed front median and cavity roof as the distance moved from their first
+/// finite value, in their direction of motion (down for the fronts, up for the roof).
+fn moved_series(c: &Computed) -> Vec<(&'static str, Vec<(f64, f64)>)> {
+    level_series(c)
+        .into_iter()
+        .map(|(name, s, rising)| {
+            let first = s.iter().map(|p| p.1).find(|v| v.is_finite());
+            let moved = s
+                .iter()
+                .map(|&(t, v)| {
+                    let d = first.map_or(f64::NAN, |f| if rising { v - f } else { f - v });
+                    (t, d)
+                })
+                .collect();
+            (name, moved)
+        })
+        .collect()
+}
+
 /// The statistics of the members' computed runs (`runs[m] = [first, second]`).
 pub fn aggregate(runs: &[[Computed; 2]]) -> Vec<MetricStats> {
     let mut rows: Vec<(String, String, Option<String>, Option<f64>, Vec<[Option<f64>; 2]>)> = Vec::new();
@@ -117,43 +140,61 @@ pub fn aggregate(runs: &[[Computed; 2]]) -> Vec<MetricStats> {
         }
         let series: Vec<[_; 2]> = runs
             .iter()
-            .map(|p| [level_series(&p[0]), level_series(&p[1])])
+            .map(|p| [moved_series(&p[0]), moved_series(&p[1])])
             .collect();
         for k in 0..3 {
-            let (name, rising) = (series[0][0][k].0, series[0][0][k].2);
+            let name = series[0][0][k].0;
+            let furthest = |s: &[(f64, f64)]| {
+                let m = s
+                    .iter()
+                    .map(|p| p.1)
+                    .filter(|v| v.is_finite())
+                    .fold(f64::NEG_INFINITY, f64::max);
+                m.is_finite().then_some(m)
+            };
+            rows.push((
+                format!("{name}_moved_furthest"),
+                "m".into(),
+                None,
+                None,
+                series
+                    .iter()
+                    .map(|p| [furthest(&p[0][k].1), furthest(&p[1][k].1)])
+                    .collect(),
+            ));
             let all: Vec<&[(f64, f64)]> = series
                 .iter()
                 .flat_map(|p| [p[0][k].1.as_slice(), p[1][k].1.as_slice()])
                 .collect();
-            for (j, level) in common_levels(&all, rising, LEVELS).into_iter().enumerate() {
+            for (j, moved) in common_levels(&all, true, LEVELS).into_iter().enumerate() {
                 let values = series
                     .iter()
                     .map(|p| {
                         [
-                            crossing_time(&p[0][k].1, level, rising),
-                            crossing_time(&p[1][k].1, level, rising),
+                            crossing_time(&p[0][k].1, moved, true),
+                            crossing_time(&p[1][k].1, moved, true),
                         ]
                     })
                     .collect();
                 rows.push((
-                    format!("{name}_level{:02}", j + 1),
+                    format!("{name}_moved{:02}", j + 1),
                     "s".into(),
                     Some(name.into()),
-                    Some(level),
+                    Some(moved),
                     values,
                 ));
             }
         }
     }
     rows.into_iter()
-        .map(|(metric, unit, series, level, values)| {
+        .map(|(metric, unit, series, displacement, values)| {
             let pairs: Vec<(Option<f64>, Option<f64>)> = values.iter().map(|v| (v[0], v[1])).collect();
             let condition = |i: usize| spread(&values.iter().filter_map(|v| v[i]).collect::<Vec<_>>());
             MetricStats {
                 metric,
                 unit,
                 series,
-                level,
+                displacement,
                 conditions: vec![condition(0), condition(1)],
                 difference: difference(&pairs),
                 values,
@@ -231,6 +272,7 @@ fn bars(label: &str, centres: &[(f64, f64, f64)], color: Color, width: f64, dash
 /// The members' differences (small points), their mean (large), ± 2 se (solid bars) and
 /// ± the scatter (dashed bars, beside), at `x` of each metric.
 fn difference_series(chart: &mut XyChart, name: &str, at: &[(f64, &MetricStats)], color: Color, shift: f64) {
+    let name = literal(name);
     let members: Vec<(f64, f64)> = at
         .iter()
         .flat_map(|(x, s)| s.values.iter().filter_map(move |v| Some((*x, v[1]? - v[0]?))))
@@ -261,10 +303,10 @@ fn difference_series(chart: &mut XyChart, name: &str, at: &[(f64, &MetricStats)]
         .push(bars(&format!("{name}: ± scatter"), &scatter, color, 1.2, true));
 }
 
-fn level_chart(title: &str, metrics: &[MetricStats], height: f64) -> Option<XyChart> {
+fn moved_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
     let levels: Vec<&MetricStats> = metrics
         .iter()
-        .filter(|s| s.level.is_some() && s.difference.difference.n > 0)
+        .filter(|s| s.displacement.is_some() && s.difference.difference.n > 0)
         .collect();
     if levels.is_empty() {
         return None;
@@ -279,18 +321,19 @@ fn level_chart(title: &str, metrics: &[MetricStats], height: f64) -> Option<XyCh
             .chain([m - h, m + h])
             .collect::<Vec<_>>()
     }));
+    let longest = levels.iter().filter_map(|s| s.displacement).fold(0.0, f64::max);
     let mut chart = XyChart::new(
         title,
-        Axis::linear("height above the floor (mm)", 0.0, 1e3 * height),
+        Axis::linear("distance moved from the start (mm)", 0.0, 1e3 * longest),
         Axis::linear("delay (s)", y.0, y.1),
     );
     chart.width = 900.0;
-    let shift = 1e3 * height * 0.006;
+    let shift = 1e3 * longest * 0.006;
     for (k, name) in ["plume_front", "front_median", "cavity_roof"].into_iter().enumerate() {
         let at: Vec<(f64, &MetricStats)> = levels
             .iter()
             .filter(|s| s.series.as_deref() == Some(name))
-            .map(|s| (1e3 * s.level.unwrap_or(0.0), *s))
+            .map(|s| (1e3 * s.displacement.unwrap_or(0.0), *s))
             .collect();
         if !at.is_empty() {
             difference_series(&mut chart, name, &at, Color::palette(k), shift);
@@ -298,7 +341,7 @@ fn level_chart(title: &str, metrics: &[MetricStats], height: f64) -> Option<XyCh
     }
     chart.series.push(Series {
         label: None,
-        points: vec![(0.0, 0.0), (1e3 * height, 0.0)],
+        points: vec![(0.0, 0.0), (1e3 * longest, 0.0)],
         color: Color(120, 120, 120),
         mark: Mark::Line {
             width: 0.8,
@@ -311,7 +354,7 @@ fn level_chart(title: &str, metrics: &[MetricStats], height: f64) -> Option<XyCh
 fn event_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
     let events: Vec<&MetricStats> = metrics
         .iter()
-        .filter(|s| s.level.is_none() && s.unit == "s" && s.difference.difference.n > 0)
+        .filter(|s| s.displacement.is_none() && s.unit == "s" && s.difference.difference.n > 0)
         .collect();
     if events.is_empty() {
         return None;
@@ -335,7 +378,7 @@ fn event_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
     for (x, s) in &at {
         chart.annotations.push(Annotation {
             at: (*x - 0.3, y.1 - 0.05 * (y.1 - y.0)),
-            text: s.metric.clone(),
+            text: literal(&s.metric),
             color: Color(60, 60, 60),
         });
     }
@@ -391,19 +434,19 @@ pub fn ensemble_metrics(dir: &Path, out_dir: &Path, options: &MetricsOptions) ->
     )];
     let title = format!(
         "Delay of {} against {} over {} realizations (mean, ± 2 se, ± scatter)",
-        conditions[1],
-        conditions[0],
+        literal(&conditions[1]),
+        literal(&conditions[0]),
         runs.len()
     );
     let mut figures = Vec::new();
     let mut notes = Vec::new();
-    match level_chart(&title, &metrics, runs[0][0].summary.height) {
+    match moved_chart(&title, &metrics) {
         Some(c) => figures.push((
             "delays.svg",
             c.to_svg(),
-            "The delay at each level of the plume front, bed front median and cavity roof that every run reaches: members (small), mean (large), ± 2 standard errors (solid bar: the paired test), ± the realization-to-realization scatter (dashed bar)",
+            "The delay at each distance the plume front, the bed front median (down) and the cavity roof (up) have moved from their start in every run: members (small), mean (large), ± 2 standard errors (solid bar: the paired test), ± the realization-to-realization scatter (dashed bar)",
         )),
-        None => notes.push("delays.svg: no level is reached by every run".to_string()),
+        None => notes.push("delays.svg: no series moves in every run".to_string()),
     }
     match event_chart(&title, &metrics) {
         Some(c) => figures.push((
@@ -428,7 +471,9 @@ pub fn ensemble_metrics(dir: &Path, out_dir: &Path, options: &MetricsOptions) ->
     )];
     for s in &metrics {
         let (scale, unit) = display_unit(&s.unit);
-        let at = s.level.map_or(String::new(), |h| format!(" (at {:.4} mm)", 1e3 * h));
+        let at = s
+            .displacement
+            .map_or(String::new(), |h| format!(" (moved {:.4} mm)", 1e3 * h));
         lines.push(format!("{}{at}: {}", s.metric, verdict(&s.difference, scale, unit)));
     }
     lines.extend(statistics());

@@ -67,15 +67,16 @@ fn print_ensemble(e: &EnsembleMetrics) {
     );
     for s in &e.metrics {
         let (scale, unit) = display_unit(&s.unit);
-        let at = s.level.map_or(String::new(), |h| format!(" at {:.3} mm", 1e3 * h));
+        let at = s
+            .displacement
+            .map_or(String::new(), |h| format!(" moved {:.4} mm", 1e3 * h));
         println!(
-            "  {:<20} {}{at} ({unit}): {} | {}",
+            "  {}{at} ({unit}): {} | {}",
             s.metric,
-            "",
             spread_text(&s.conditions[0], scale),
             spread_text(&s.conditions[1], scale)
         );
-        println!("  {:<20} difference {}", "", verdict(&s.difference, scale, unit));
+        println!("    difference {}", verdict(&s.difference, scale, unit));
     }
 }
 
