@@ -330,3 +330,63 @@ fn a_tiny_ensemble_runs_resumes_and_keeps_what_is_not_its_own() {
     assert_eq!(roof, 10, "the cavity roof's distances");
     assert!(out.join("delays.svg").is_file());
 }
+
+#[test]
+fn an_ensemble_killed_mid_run_resumes_to_the_uninterrupted_hashes() {
+    let dir = common::temp_dir("ensemble", "killed");
+    let scene = dir.join("tiny.toml");
+    std::fs::write(
+        &scene,
+        common::injection_bed("tiny", "every = 50\ncheckpoint_every = 100\n"),
+    )
+    .unwrap();
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "ensemble",
+            path(&scene),
+            "--seeds",
+            "1",
+            "--steps",
+            "2000",
+            "--out",
+            path(out),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let whole = dir.join("whole");
+    let a = args(&whole);
+    ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let killed = dir.join("killed");
+    let a = args(&killed);
+    let mut child = std::process::Command::new(common::MUSH)
+        .args(&a)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = killed.join("seed=2019/lubrication.enabled=false");
+    let start = std::time::Instant::now();
+    loop {
+        if let Ok(m) = Manifest::read(&first) {
+            assert!(!m.complete, "the run finished before it could be killed; lengthen it");
+            if m.steps >= 300 {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                break;
+            }
+        }
+        assert!(start.elapsed().as_secs() < 60, "no segment closed in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let before = Manifest::read(&first).unwrap();
+    assert!(!before.complete, "killed at step {}", before.steps);
+    let printed = ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        printed.contains("seed 2019 lubrication.enabled=false: resumed at step"),
+        "{printed}"
+    );
+    let strip = |h: Vec<(String, String, String)>| h.into_iter().map(|(_, f, c)| (f, c)).collect::<Vec<_>>();
+    assert_eq!(strip(hashes(&killed)), strip(hashes(&whole)));
+    assert!(!Manifest::read(&first).unwrap().execution.resumed_at.is_empty());
+}
