@@ -329,6 +329,13 @@ fn a_tiny_ensemble_runs_resumes_and_keeps_what_is_not_its_own() {
         .count();
     assert_eq!(roof, 10, "the cavity roof's distances");
     assert!(out.join("delays.svg").is_file());
+    // The same ensemble aggregated again gives the same bytes.
+    let again = dir.join("again");
+    ok(&["metrics", path(&ens), "--out", path(&again)]);
+    for file in ["ensemble.json", "ensemble.parquet", "delays.svg", "index.html"] {
+        let first = std::fs::read(out.join(file)).unwrap();
+        assert_eq!(std::fs::read(again.join(file)).unwrap(), first, "{file}");
+    }
 }
 
 #[test]

@@ -127,9 +127,13 @@ fn moved_series(c: &Computed) -> Vec<(&'static str, Vec<(f64, f64)>)> {
         .collect()
 }
 
+/// A metric before its statistics: name, unit, series and displacement (for a distance
+/// metric), every member's (first, second) values.
+type Row = (String, String, Option<String>, Option<f64>, Vec<[Option<f64>; 2]>);
+
 /// The statistics of the members' computed runs (`runs[m] = [first, second]`).
 pub fn aggregate(runs: &[[Computed; 2]]) -> Vec<MetricStats> {
-    let mut rows: Vec<(String, String, Option<String>, Option<f64>, Vec<[Option<f64>; 2]>)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     if let Some(first) = runs.first() {
         for (k, (name, unit, _)) in scalar_metrics(&first[0]).into_iter().enumerate() {
             let values = runs

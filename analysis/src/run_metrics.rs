@@ -551,9 +551,12 @@ fn level_delays(metric: &str, a: &[(f64, f64)], b: &[(f64, f64)], rising: bool, 
     level_delays_at(metric, a, b, rising, common_levels(&[a, b], rising, count))
 }
 
+/// A named (time, height) series and whether it moves up (`true`) or down.
+pub type MovingSeries = (&'static str, Vec<(f64, f64)>, bool);
+
 /// The (time, height) series of a run's plume front, bed front median and cavity roof (empty
 /// without a cavity), with the direction each moves in (`true`: rising).
-pub fn level_series(c: &Computed) -> [(&'static str, Vec<(f64, f64)>, bool); 3] {
+pub fn level_series(c: &Computed) -> [MovingSeries; 3] {
     let series = |g: fn(&FrameMetrics) -> f64| c.frames.iter().map(|m| (m.time, g(m))).collect::<Vec<_>>();
     let roof = c.cavity.as_ref().map_or(Vec::new(), |cav| {
         cav.points

@@ -99,6 +99,17 @@ fn variant_state(dir: &Path, scene: &Scene) -> Result<Variant, String> {
     Ok(Variant::Finished)
 }
 
+/// A progress callback drawing `bar` (hidden when standard error is not a terminal).
+fn show(bar: &indicatif::ProgressBar) -> impl FnMut(u64, u64, f64) + '_ {
+    move |step, last, time| {
+        if step % 256 == 0 {
+            bar.set_length(last);
+            bar.set_position(step);
+            bar.set_message(format!("{time:.4} s"));
+        }
+    }
+}
+
 /// Bring one member to completion; returns its pair summary.
 fn run_member(
     base: &Scene,
@@ -156,8 +167,10 @@ fn run_member(
                 shared_initial_state_hash: hash.clone(),
             };
             let start = Instant::now();
-            let report = mush_engine::run::record_new(scene, sim, vdir, Some(info), &mut |_, _, _| {})
+            let bar = super::progress::bar(0);
+            let report = mush_engine::run::record_new(scene, sim, vdir, Some(info), &mut show(&bar))
                 .map_err(|e| e.to_string())?;
+            bar.finish_and_clear();
             println!(
                 "seed {seed} {key}={value}: ran {} steps in {:.1} s",
                 report.steps,
@@ -171,8 +184,10 @@ fn run_member(
             Variant::Unfinished => {
                 let start = Instant::now();
                 let at = Manifest::read(vdir).map_err(|e| e.to_string())?.steps;
-                let report = mush_engine::run::resume(vdir, Some(scene.numerics.threads), &mut |_, _, _| {})
+                let bar = super::progress::bar(0);
+                let report = mush_engine::run::resume(vdir, Some(scene.numerics.threads), &mut show(&bar))
                     .map_err(|e| e.to_string())?;
+                bar.finish_and_clear();
                 println!(
                     "seed {seed} {key}={value}: resumed at step {at}, {} steps in {:.1} s",
                     report.steps,
