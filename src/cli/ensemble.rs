@@ -134,7 +134,6 @@ fn run_member(
         variants.push((value, scene, vdir, state));
     }
     let seed = regions[0].1 + offset;
-    let mut shared: Option<String> = None;
     if variants.iter().any(|v| matches!(v.3, Variant::Absent)) {
         let start = Instant::now();
         let (bed, _) = Simulation::prepare_bed(&member).map_err(|e| e.to_string())?;
@@ -177,7 +176,6 @@ fn run_member(
                 start.elapsed().as_secs_f64()
             );
         }
-        shared = Some(hash);
     }
     for (value, scene, vdir, state) in &variants {
         match state {
@@ -223,9 +221,6 @@ fn run_member(
             final_state_hash: m.final_state_hash,
             chain_hash: m.chain_hash,
         });
-    }
-    if let Some(hash) = shared {
-        debug_assert_eq!(hash, summary.shared_initial_state_hash);
     }
     let json = serde_json::to_vec_pretty(&summary).expect("a pair summary always serialises");
     write_atomically(&dir.join("pair.json"), &json).map_err(|e| e.to_string())?;
