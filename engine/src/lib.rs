@@ -28,6 +28,7 @@ pub mod state;
 pub mod validate;
 
 mod counters;
+mod gap_extremes;
 mod integrate;
 mod melt;
 mod neighbors;

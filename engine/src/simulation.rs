@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use crate::counters::StageTimes;
 use crate::forces::ForceBreakdown;
+use crate::gap_extremes::GapExtremes;
 use crate::melt::LubricationStats;
 use crate::neighbors::{separation, NeighborList};
 use crate::params::{Derived, Params};
@@ -65,6 +66,9 @@ pub struct Simulation {
     pub(crate) neighbors: NeighborList,
     pub(crate) forces: ForceBreakdown,
     pub(crate) pair_force: Vec<PairForce>,
+    /// Smallest gap and contacts over the candidate pairs and active walls,
+    /// as the last step computed them; `None` before the first step.
+    pub(crate) gap_extremes: Option<GapExtremes>,
     pub(crate) pool: Arc<rayon::ThreadPool>,
     pub(crate) times: StageTimes,
     /// Buoyancy, drag and lubrication: only what the scene models.
@@ -155,6 +159,7 @@ impl Simulation {
             derived,
             forces,
             pair_force: Vec::new(),
+            gap_extremes: None,
             pool: Arc::new(pool),
             times: StageTimes::default(),
             damping_rate: 0.0,
@@ -267,13 +272,25 @@ impl Simulation {
 
     /// Overlaps and gaps as seen by the last step: the smallest gap among
     /// candidate pairs and active walls, the largest overlap (0 when nothing
-    /// touches), and the contacts. Minima and counts are exact in any order,
-    /// so the work is split over the simulation's workers.
+    /// touches), and the contacts. The step reduces them as it computes its
+    /// gaps; before the first step they are measured on the current state
+    /// (walls only: no pair has been computed yet).
     pub fn summary(&self) -> Summary {
-        self.pool.install(|| self.summary_on_workers())
+        let extremes = match self.gap_extremes {
+            Some(e) => e,
+            None => self.pool.install(|| self.gaps_of_state()),
+        };
+        Summary {
+            max_overlap: if extremes.min_gap < 0.0 { -extremes.min_gap } else { 0.0 },
+            min_gap: extremes.min_gap,
+            contacts: extremes.contacts,
+        }
     }
 
-    fn summary_on_workers(&self) -> Summary {
+    /// The smallest gap and the contacts over the pair forces of the last
+    /// step and the active walls at the current positions. Minima and counts
+    /// are exact in any order, so the work is split over the workers.
+    fn gaps_of_state(&self) -> GapExtremes {
         use rayon::prelude::*;
         /// Items per parallel task.
         const CHUNK: usize = 4096;
@@ -316,10 +333,8 @@ impl Simulation {
                     .reduce(|| (f64::INFINITY, 0), |a, b| (a.0.min(b.0), a.1 + b.1))
             }
         };
-        let min_gap = pair_gap.min(wall_gap);
-        Summary {
-            max_overlap: if min_gap < 0.0 { -min_gap } else { 0.0 },
-            min_gap,
+        GapExtremes {
+            min_gap: pair_gap.min(wall_gap),
             contacts: pair_contacts + wall_contacts,
         }
     }

@@ -106,24 +106,30 @@ impl ContactHistory {
     /// The springs section of the canonical bytes: the non-zero pair
     /// springs, then the non-zero wall springs, each list after its count.
     fn spring_sections(&self) -> [Sparse; 2] {
-        let pairs = sparse(&self.pair_spring, |k, spring, out| {
+        let pairs = sparse(&self.pair_spring, PAIR_ENTRY, |k, spring, out| {
             if !nonzero(spring) {
                 return 0;
             }
-            out.extend_from_slice(&self.pairs[k][0].to_le_bytes());
-            out.extend_from_slice(&self.pairs[k][1].to_le_bytes());
-            out.extend_from_slice(bytemuck::cast_slice(spring.as_slice()));
+            // One entry written whole: i, j, then the spring.
+            let mut entry = [0u8; PAIR_ENTRY];
+            entry[..4].copy_from_slice(&self.pairs[k][0].to_le_bytes());
+            entry[4..8].copy_from_slice(&self.pairs[k][1].to_le_bytes());
+            entry[8..].copy_from_slice(bytemuck::cast_slice(spring.as_slice()));
+            out.extend_from_slice(&entry);
             1
         });
-        let walls = sparse(&self.wall_spring, |i, springs, out| {
+        // Few particles touch a wall: no room is set aside for them.
+        let walls = sparse(&self.wall_spring, 0, |i, springs, out| {
             if !springs.iter().any(nonzero) {
                 return 0;
             }
             let mut n = 0;
             for (w, spring) in springs.iter().enumerate().filter(|(_, s)| nonzero(s)) {
-                out.extend_from_slice(&(i as u32).to_le_bytes());
-                out.push(w as u8);
-                out.extend_from_slice(bytemuck::cast_slice(spring.as_slice()));
+                let mut entry = [0u8; WALL_ENTRY];
+                entry[..4].copy_from_slice(&(i as u32).to_le_bytes());
+                entry[4] = w as u8;
+                entry[5..].copy_from_slice(bytemuck::cast_slice(spring.as_slice()));
+                out.extend_from_slice(&entry);
                 n += 1;
             }
             n
@@ -134,7 +140,7 @@ impl ContactHistory {
     /// The films section of the canonical bytes after its tag: the non-zero
     /// pair approach overlaps, then the non-zero wall ones, each after its count.
     fn film_sections(&self) -> [Sparse; 2] {
-        let pairs = sparse(&self.pair_approach, |k, &a, out| {
+        let pairs = sparse(&self.pair_approach, 0, |k, &a, out| {
             if a == 0.0 {
                 return 0;
             }
@@ -143,7 +149,7 @@ impl ContactHistory {
             out.extend_from_slice(&a.to_le_bytes());
             1
         });
-        let walls = sparse(&self.wall_approach, |i, approach, out| {
+        let walls = sparse(&self.wall_approach, 0, |i, approach, out| {
             let mut n = 0;
             for (w, &a) in approach.iter().enumerate().filter(|(_, &a)| a != 0.0) {
                 out.extend_from_slice(&(i as u32).to_le_bytes());
@@ -224,6 +230,10 @@ impl std::fmt::Display for StateHash {
 
 /// Items per task when a sparse section is gathered.
 const GATHER_CHUNK: usize = 4096;
+/// Bytes of a pair spring's entry: i, j (u32) and the spring ([f64; 3]).
+const PAIR_ENTRY: usize = 4 + 4 + 24;
+/// Bytes of a wall spring's entry: i (u32), the wall slot (u8), the spring.
+const WALL_ENTRY: usize = 4 + 1 + 24;
 
 /// A sparse section of the canonical bytes: its entry count (u64), then the
 /// entries, gathered chunk by chunk in item order.
@@ -240,13 +250,18 @@ impl Sparse {
 
 /// The entries `entry(index, item, out)` writes (returning how many), over
 /// fixed chunks of `items` in parallel: the same bytes for any thread count.
-fn sparse<T: Sync>(items: &[T], entry: impl Fn(usize, &T, &mut Vec<u8>) -> u64 + Sync) -> Sparse {
+/// Each chunk's buffer starts with room for `bytes_per_item` per item.
+fn sparse<T: Sync>(
+    items: &[T],
+    bytes_per_item: usize,
+    entry: impl Fn(usize, &T, &mut Vec<u8>) -> u64 + Sync,
+) -> Sparse {
     use rayon::prelude::*;
     let parts: Vec<(u64, Vec<u8>)> = items
         .par_chunks(GATHER_CHUNK)
         .enumerate()
         .map(|(c, chunk)| {
-            let mut out = Vec::new();
+            let mut out = Vec::with_capacity(chunk.len() * bytes_per_item);
             let n = chunk
                 .iter()
                 .enumerate()

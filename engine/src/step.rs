@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::counters::timed;
 use crate::forces::contact::{spring_dashpot, ContactGeometry};
+use crate::gap_extremes::GapExtremes;
 use crate::neighbors::separation;
 use crate::params::Params;
 use crate::simulation::{SimError, Simulation};
@@ -68,9 +69,9 @@ impl Simulation {
             }
         });
 
-        timed(&mut times.contact, || {
-            pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
-            gather_contacts(
+        self.gap_extremes = Some(timed(&mut times.contact, || {
+            let pairs = pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
+            let walls = gather_contacts(
                 params,
                 &state.particles,
                 &mut state.contacts.wall_spring,
@@ -79,7 +80,8 @@ impl Simulation {
                 &mut self.forces.contact,
                 &mut self.forces.torque,
             );
-        });
+            pairs.merge(walls)
+        }));
 
         timed(&mut times.body_forces, || {
             let g = params.gravity;
@@ -268,15 +270,21 @@ fn contact_velocity(p: &ParticleState, i: usize, j: usize, normal: &Vec3) -> Vec
     p.velocity[i] - p.velocity[j] + (ri * p.angular_velocity[i] + rj * p.angular_velocity[j]).cross(normal)
 }
 
-/// Spring–dashpot for every candidate pair, each into its own slot.
-fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHistory, out: &mut Vec<PairForce>) {
+/// Spring–dashpot for every candidate pair, each into its own slot; returns
+/// the smallest gap and the contacts among them.
+fn pair_contacts(
+    params: &Params,
+    p: &ParticleState,
+    contacts: &mut ContactHistory,
+    out: &mut Vec<PairForce>,
+) -> GapExtremes {
     out.resize(contacts.pairs.len(), PairForce::default());
     let dt = params.dt;
     let law = &params.particle_law;
     out.par_iter_mut()
         .zip(contacts.pair_spring.par_iter_mut())
         .zip(contacts.pairs.par_iter())
-        .for_each(|((slot, spring), pair)| {
+        .map(|((slot, spring), pair)| {
             let (i, j) = (pair[0] as usize, pair[1] as usize);
             let d = separation(params, &p.position[i], &p.position[j]);
             let distance = d.norm();
@@ -287,7 +295,7 @@ fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHisto
                     gap,
                     ..Default::default()
                 };
-                return;
+                return GapExtremes::NONE.with(gap, false);
             }
             let normal = d / distance;
             let (mi, mj) = (params.mass[i], params.mass[j]);
@@ -308,7 +316,9 @@ fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHisto
                 gap,
                 active: true,
             };
-        });
+            GapExtremes::NONE.with(gap, true)
+        })
+        .reduce(|| GapExtremes::NONE, GapExtremes::merge)
 }
 
 /// The walls as (slot, outward normal from the particle to the wall, gap).
@@ -324,7 +334,8 @@ pub(crate) fn wall_gaps(params: &Params, x: &Vec3, radius: f64) -> [(Vec3, f64);
     out
 }
 
-/// Sum, per particle, its pair forces in partner order, then its walls.
+/// Sum, per particle, its pair forces in partner order, then its walls;
+/// returns the smallest gap and the contacts among the active walls.
 #[allow(clippy::too_many_arguments)]
 fn gather_contacts(
     params: &Params,
@@ -334,7 +345,7 @@ fn gather_contacts(
     pairs: &[PairForce],
     force: &mut [Vec3],
     torque: &mut [Vec3],
-) {
+) -> GapExtremes {
     let dt = params.dt;
     let law = &params.wall_law;
     force
@@ -342,7 +353,8 @@ fn gather_contacts(
         .zip(torque.par_iter_mut())
         .zip(wall_spring.par_iter_mut())
         .enumerate()
-        .for_each(|(k, ((f, t), springs))| {
+        .map(|(k, ((f, t), springs))| {
+            let mut walls = GapExtremes::NONE;
             let mut fk = Vec3::zeros();
             let mut tk = Vec3::zeros();
             for &index in neighbors.incident_pairs(k) {
@@ -364,9 +376,11 @@ fn gather_contacts(
                     continue;
                 }
                 if gap >= 0.0 {
+                    walls = walls.with(gap, false);
                     springs[slot] = Vec3::zeros();
                     continue;
                 }
+                walls = walls.with(gap, true);
                 let relative_velocity = p.velocity[k] + (r * p.angular_velocity[k]).cross(&normal);
                 let g = ContactGeometry {
                     overlap: -gap,
@@ -380,5 +394,7 @@ fn gather_contacts(
             }
             *f = fk;
             *t = tk;
-        });
+            walls
+        })
+        .reduce(|| GapExtremes::NONE, GapExtremes::merge)
 }

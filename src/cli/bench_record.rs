@@ -37,9 +37,12 @@ pub struct RecordArgs {
     /// median (and the range) of its steps/s.
     #[arg(long, default_value_t = 1)]
     pub repeat: usize,
-    /// Leave out the every-step modes (minutes per repetition on a settled bed).
-    #[arg(long)]
-    pub no_every_step: bool,
+    /// Modes to run, in this order: off (the bare step), hash (state hash
+    /// and chain), summary (hash, chain and per-step summary), cadence (a
+    /// recorded run at the scene's cadence), every (every step recorded, no
+    /// view channel), view (every step, with the view channel).
+    #[arg(long, value_delimiter = ',', default_value = "off,hash,summary,cadence,every,view")]
+    pub modes: Vec<String>,
     /// Print the table as JSON (one object per mode).
     #[arg(long)]
     pub json: bool,
@@ -53,11 +56,18 @@ pub struct RecordArgs {
 
 /// One mode's repetitions.
 struct Mode {
+    key: String,
     name: String,
-    /// Scene overrides of the recorded modes; `None` for the loops without files.
-    recorded: Option<Vec<String>>,
+    kind: Kind,
     steps_per_s: Vec<f64>,
     bytes: Option<u64>,
+}
+
+enum Kind {
+    /// A loop without files.
+    Loop(Loop),
+    /// A recorded run, with these scene overrides.
+    Recorded(Vec<String>),
 }
 
 /// The loops without files.
@@ -136,42 +146,48 @@ pub fn record(args: RecordArgs) -> CliResult {
     let fresh = |scene: &Scene| Simulation::from_state(scene, start.clone()).map_err(|e| e.to_string());
 
     let every = base.output.every;
-    let file_mode = |name: String, extra: Vec<String>| Mode {
-        name,
-        recorded: Some(extra),
-        steps_per_s: Vec::new(),
-        bytes: None,
-    };
-    let loop_mode = |name: &str| Mode {
-        name: name.to_string(),
-        recorded: None,
-        steps_per_s: Vec::new(),
-        bytes: None,
-    };
-    let mut modes = vec![
-        loop_mode("off"),
-        loop_mode("hash + chain only"),
-        loop_mode("hash + chain + summary, no files"),
-        file_mode(format!("scene cadence (every {every})"), Vec::new()),
-    ];
-    if !args.no_every_step {
-        modes.push(file_mode(
-            "every step, no view".to_string(),
-            vec!["output.every=1".to_string(), "output.channels=[\"particles\"]".to_string()],
-        ));
-        modes.push(file_mode(
-            "every step, with view".to_string(),
-            vec!["output.every=1".to_string()],
-        ));
+    let mut modes = Vec::new();
+    for key in &args.modes {
+        let (name, kind) = match key.as_str() {
+            "off" => ("off".to_string(), Kind::Loop(Loop::Bare)),
+            "hash" => ("hash + chain only".to_string(), Kind::Loop(Loop::HashChain)),
+            "summary" => (
+                "hash + chain + summary, no files".to_string(),
+                Kind::Loop(Loop::HashChainSummary),
+            ),
+            "cadence" => (format!("scene cadence (every {every})"), Kind::Recorded(Vec::new())),
+            "every" => (
+                "every step, no view".to_string(),
+                Kind::Recorded(vec![
+                    "output.every=1".to_string(),
+                    "output.channels=[\"particles\"]".to_string(),
+                ]),
+            ),
+            "view" => (
+                "every step, with view".to_string(),
+                Kind::Recorded(vec!["output.every=1".to_string()]),
+            ),
+            other => {
+                return Err(format!(
+                    "--modes: unknown mode {other}; the modes are off, hash, summary, cadence, every, view"
+                ))
+            }
+        };
+        modes.push(Mode {
+            key: key.clone(),
+            name,
+            kind,
+            steps_per_s: Vec::new(),
+            bytes: None,
+        });
     }
-    let loops = [Loop::Bare, Loop::HashChain, Loop::HashChainSummary];
     for _ in 0..args.repeat.max(1) {
-        for (k, mode) in modes.iter_mut().enumerate() {
-            let wall = match &mode.recorded {
-                None => time_loop(&mut fresh(&base)?, loops[k], args.steps),
-                Some(extra) => {
+        for mode in modes.iter_mut() {
+            let wall = match &mode.kind {
+                Kind::Loop(kind) => time_loop(&mut fresh(&base)?, *kind, args.steps),
+                Kind::Recorded(extra) => {
                     let scene = load(extra)?;
-                    let dir = args.out.join(format!("mode-{k}"));
+                    let dir = args.out.join(format!("mode-{}", mode.key));
                     claim_dir(&dir, true).map_err(|e| e.to_string())?;
                     let sim = fresh(&scene)?;
                     let begin = Instant::now();
@@ -193,7 +209,10 @@ pub fn record(args: RecordArgs) -> CliResult {
         let _ = std::fs::remove_dir(&args.out);
     }
 
-    let bare = median(&modes[0].steps_per_s);
+    let bare = modes
+        .iter()
+        .find(|m| m.key == "off")
+        .map_or(f64::NAN, |m| median(&m.steps_per_s));
     let per = |b: u64| b as f64 / (n as f64 * args.steps as f64);
     if args.json {
         let rows: Vec<serde_json::Value> = modes
@@ -208,7 +227,7 @@ pub fn record(args: RecordArgs) -> CliResult {
                     "threads": args.threads,
                     "steps_per_s_median": med,
                     "steps_per_s": m.steps_per_s,
-                    "cost_over_bare": bare / med - 1.0,
+                    "cost_over_bare": (bare.is_finite()).then(|| bare / med - 1.0),
                     "bytes_on_disk": m.bytes,
                     "bytes_per_particle_step": m.bytes.map(per),
                 })
