@@ -1,6 +1,9 @@
 //! The contact figures of the per-step summary — the smallest surface gap
 //! and the number of contacts — reduced while the step computes its pair
-//! and wall gaps, so that the summary does not read the pair forces again.
+//! and wall forces, so that the summary does not read the pair forces again.
+//! The step counts only what touches (a compare and a move per contact,
+//! nothing for the many candidates apart): when something touches, the
+//! smallest gap among contacts (negative) is the smallest of all.
 //!
 //! A minimum and a count are exact in any order, so the reduction gives the
 //! same result for any split of the work over threads.

@@ -66,9 +66,10 @@ pub struct Simulation {
     pub(crate) neighbors: NeighborList,
     pub(crate) forces: ForceBreakdown,
     pub(crate) pair_force: Vec<PairForce>,
-    /// Smallest gap and contacts over the candidate pairs and active walls,
-    /// as the last step computed them; `None` before the first step.
-    pub(crate) gap_extremes: Option<GapExtremes>,
+    /// The pair and wall contacts of the last step and their smallest gap
+    /// (largest overlap), as its contact stage counted them; `None` before
+    /// the first step.
+    pub(crate) contacts_touching: Option<GapExtremes>,
     pub(crate) pool: Arc<rayon::ThreadPool>,
     pub(crate) times: StageTimes,
     /// Buoyancy, drag and lubrication: only what the scene models.
@@ -159,7 +160,7 @@ impl Simulation {
             derived,
             forces,
             pair_force: Vec::new(),
-            gap_extremes: None,
+            contacts_touching: None,
             pool: Arc::new(pool),
             times: StageTimes::default(),
             damping_rate: 0.0,
@@ -272,13 +273,14 @@ impl Simulation {
 
     /// Overlaps and gaps as seen by the last step: the smallest gap among
     /// candidate pairs and active walls, the largest overlap (0 when nothing
-    /// touches), and the contacts. The step reduces them as it computes its
-    /// gaps; before the first step they are measured on the current state
-    /// (walls only: no pair has been computed yet).
+    /// touches), and the contacts. When something touches, the step's
+    /// contact stage has counted them (at the positions it saw); when
+    /// nothing does, or before the first step, the gaps are measured again
+    /// over the last pair forces and the walls at the current positions.
     pub fn summary(&self) -> Summary {
-        let extremes = match self.gap_extremes {
-            Some(e) => e,
-            None => self.pool.install(|| self.gaps_of_state()),
+        let extremes = match self.contacts_touching {
+            Some(touching) if touching.contacts > 0 => touching,
+            _ => self.pool.install(|| self.gaps_of_state()),
         };
         Summary {
             max_overlap: if extremes.min_gap < 0.0 { -extremes.min_gap } else { 0.0 },

@@ -69,7 +69,7 @@ impl Simulation {
             }
         });
 
-        self.gap_extremes = Some(timed(&mut times.contact, || {
+        self.contacts_touching = Some(timed(&mut times.contact, || {
             let pairs = pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
             let walls = gather_contacts(
                 params,
@@ -271,7 +271,7 @@ fn contact_velocity(p: &ParticleState, i: usize, j: usize, normal: &Vec3) -> Vec
 }
 
 /// Spring–dashpot for every candidate pair, each into its own slot; returns
-/// the smallest gap and the contacts among them.
+/// the contacts among them and their smallest gap (the largest overlap).
 fn pair_contacts(
     params: &Params,
     p: &ParticleState,
@@ -284,7 +284,7 @@ fn pair_contacts(
     out.par_iter_mut()
         .zip(contacts.pair_spring.par_iter_mut())
         .zip(contacts.pairs.par_iter())
-        .map(|((slot, spring), pair)| {
+        .fold(|| GapExtremes::NONE, |touching, ((slot, spring), pair)| {
             let (i, j) = (pair[0] as usize, pair[1] as usize);
             let d = separation(params, &p.position[i], &p.position[j]);
             let distance = d.norm();
@@ -295,7 +295,7 @@ fn pair_contacts(
                     gap,
                     ..Default::default()
                 };
-                return GapExtremes::NONE.with(gap, false);
+                return touching;
             }
             let normal = d / distance;
             let (mi, mj) = (params.mass[i], params.mass[j]);
@@ -316,7 +316,7 @@ fn pair_contacts(
                 gap,
                 active: true,
             };
-            GapExtremes::NONE.with(gap, true)
+            touching.with(gap, true)
         })
         .reduce(|| GapExtremes::NONE, GapExtremes::merge)
 }
@@ -335,7 +335,7 @@ pub(crate) fn wall_gaps(params: &Params, x: &Vec3, radius: f64) -> [(Vec3, f64);
 }
 
 /// Sum, per particle, its pair forces in partner order, then its walls;
-/// returns the smallest gap and the contacts among the active walls.
+/// returns the wall contacts and their smallest gap.
 #[allow(clippy::too_many_arguments)]
 fn gather_contacts(
     params: &Params,
@@ -353,8 +353,7 @@ fn gather_contacts(
         .zip(torque.par_iter_mut())
         .zip(wall_spring.par_iter_mut())
         .enumerate()
-        .map(|(k, ((f, t), springs))| {
-            let mut walls = GapExtremes::NONE;
+        .fold(|| GapExtremes::NONE, |mut touching, (k, ((f, t), springs))| {
             let mut fk = Vec3::zeros();
             let mut tk = Vec3::zeros();
             for &index in neighbors.incident_pairs(k) {
@@ -376,11 +375,10 @@ fn gather_contacts(
                     continue;
                 }
                 if gap >= 0.0 {
-                    walls = walls.with(gap, false);
                     springs[slot] = Vec3::zeros();
                     continue;
                 }
-                walls = walls.with(gap, true);
+                touching = touching.with(gap, true);
                 let relative_velocity = p.velocity[k] + (r * p.angular_velocity[k]).cross(&normal);
                 let g = ContactGeometry {
                     overlap: -gap,
@@ -394,7 +392,7 @@ fn gather_contacts(
             }
             *f = fk;
             *t = tk;
-            walls
+            touching
         })
         .reduce(|| GapExtremes::NONE, GapExtremes::merge)
 }

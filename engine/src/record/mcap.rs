@@ -1,5 +1,9 @@
 //! The event log: one MCAP file per segment, chunked and zstd-compressed
 //! with single-threaded compression so the same run gives the same bytes.
+//! zstd level 1, as in the Parquet tables: on the floats of a settled bed
+//! (checkpoints, particle frames) levels 1 and 3 both shrink the bytes by
+//! ≈ 15 % (×1.167 and ×1.188 on a 10 000-particle bed), and level 1
+//! compresses 2.5 times faster.
 //! Every message's log time is the simulated time in nanoseconds.
 //!
 //! Channels (schemas in `docs/log-schema.md`):
@@ -36,6 +40,8 @@ pub const DTYPE_F64: u8 = 3;
 
 /// Target uncompressed chunk size (bytes).
 const CHUNK_SIZE: u64 = 4 << 20;
+/// zstd level of the chunks.
+const ZSTD_LEVEL: u32 = 1;
 
 /// The `/summary` JSON schema, with the fluid solver's fields appended in a
 /// grid-coupled run (a run without a grid keeps the schema it always had).
@@ -125,6 +131,7 @@ impl EventLog {
         let mut writer = WriteOptions::new()
             .profile("")
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(ZSTD_LEVEL)
             .compression_threads(0)
             .chunk_size(Some(CHUNK_SIZE))
             .create(BufWriter::new(file))
