@@ -70,8 +70,8 @@ impl Simulation {
         });
 
         self.contacts_touching = Some(timed(&mut times.contact, || {
-            let pairs = pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
-            let walls = gather_contacts(
+            pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
+            gather_contacts(
                 params,
                 &state.particles,
                 &mut state.contacts.wall_spring,
@@ -79,8 +79,7 @@ impl Simulation {
                 &self.pair_force,
                 &mut self.forces.contact,
                 &mut self.forces.torque,
-            );
-            pairs.merge(walls)
+            )
         }));
 
         timed(&mut times.body_forces, || {
@@ -270,21 +269,15 @@ fn contact_velocity(p: &ParticleState, i: usize, j: usize, normal: &Vec3) -> Vec
     p.velocity[i] - p.velocity[j] + (ri * p.angular_velocity[i] + rj * p.angular_velocity[j]).cross(normal)
 }
 
-/// Spring–dashpot for every candidate pair, each into its own slot; returns
-/// the contacts among them and their smallest gap (the largest overlap).
-fn pair_contacts(
-    params: &Params,
-    p: &ParticleState,
-    contacts: &mut ContactHistory,
-    out: &mut Vec<PairForce>,
-) -> GapExtremes {
+/// Spring–dashpot for every candidate pair, each into its own slot.
+fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHistory, out: &mut Vec<PairForce>) {
     out.resize(contacts.pairs.len(), PairForce::default());
     let dt = params.dt;
     let law = &params.particle_law;
     out.par_iter_mut()
         .zip(contacts.pair_spring.par_iter_mut())
         .zip(contacts.pairs.par_iter())
-        .fold(|| GapExtremes::NONE, |touching, ((slot, spring), pair)| {
+        .for_each(|((slot, spring), pair)| {
             let (i, j) = (pair[0] as usize, pair[1] as usize);
             let d = separation(params, &p.position[i], &p.position[j]);
             let distance = d.norm();
@@ -295,7 +288,7 @@ fn pair_contacts(
                     gap,
                     ..Default::default()
                 };
-                return touching;
+                return;
             }
             let normal = d / distance;
             let (mi, mj) = (params.mass[i], params.mass[j]);
@@ -316,9 +309,7 @@ fn pair_contacts(
                 gap,
                 active: true,
             };
-            touching.with(gap, true)
-        })
-        .reduce(|| GapExtremes::NONE, GapExtremes::merge)
+        });
 }
 
 /// The walls as (slot, outward normal from the particle to the wall, gap).
@@ -335,7 +326,8 @@ pub(crate) fn wall_gaps(params: &Params, x: &Vec3, radius: f64) -> [(Vec3, f64);
 }
 
 /// Sum, per particle, its pair forces in partner order, then its walls;
-/// returns the wall contacts and their smallest gap.
+/// returns the pair and wall contacts and their smallest gap (each pair
+/// counted once, by its first particle).
 #[allow(clippy::too_many_arguments)]
 fn gather_contacts(
     params: &Params,
@@ -362,6 +354,7 @@ fn gather_contacts(
                     continue;
                 }
                 if neighbors.pairs[index as usize][0] as usize == k {
+                    touching = touching.with(pf.gap, true);
                     fk += pf.force_on_i;
                     tk += pf.torque_on_i;
                 } else {
