@@ -58,7 +58,13 @@ mod tests {
     fn merges_to_the_minimum_and_the_count_in_any_order() {
         let gaps = [3e-4, -2e-5, 1e-3, -7e-5, 0.0];
         let one_by_one = gaps.iter().fold(GapExtremes::NONE, |e, &g| e.with(g, g < 0.0));
-        assert_eq!(one_by_one, GapExtremes { min_gap: -7e-5, contacts: 2 });
+        assert_eq!(
+            one_by_one,
+            GapExtremes {
+                min_gap: -7e-5,
+                contacts: 2
+            }
+        );
         let (a, b) = gaps.split_at(2);
         let halves = b
             .iter()
@@ -67,6 +73,12 @@ mod tests {
         assert_eq!(halves, one_by_one);
         assert_eq!(GapExtremes::NONE.merge(GapExtremes::NONE), GapExtremes::NONE);
         // A NaN gap counts as a contact if said so, but is never the minimum.
-        assert_eq!(one_by_one.with(f64::NAN, true), GapExtremes { min_gap: -7e-5, contacts: 3 });
+        assert_eq!(
+            one_by_one.with(f64::NAN, true),
+            GapExtremes {
+                min_gap: -7e-5,
+                contacts: 3
+            }
+        );
     }
 }

@@ -345,7 +345,8 @@ fn gather_contacts(
         .zip(torque.par_iter_mut())
         .zip(wall_spring.par_iter_mut())
         .enumerate()
-        .fold(|| GapExtremes::NONE, |mut touching, (k, ((f, t), springs))| {
+        .map(|(k, ((f, t), springs))| {
+            let mut touching = GapExtremes::NONE;
             let mut fk = Vec3::zeros();
             let mut tk = Vec3::zeros();
             for &index in neighbors.incident_pairs(k) {

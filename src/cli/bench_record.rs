@@ -142,7 +142,12 @@ pub fn record(args: RecordArgs) -> CliResult {
         start.time = 0.0;
     }
     let n = start.len();
-    let live_springs = start.contacts.pair_spring.iter().filter(|s| s.norm_squared() > 0.0).count();
+    let live_springs = start
+        .contacts
+        .pair_spring
+        .iter()
+        .filter(|s| s.norm_squared() > 0.0)
+        .count();
     let fresh = |scene: &Scene| Simulation::from_state(scene, start.clone()).map_err(|e| e.to_string());
 
     let every = base.output.every;
@@ -191,8 +196,7 @@ pub fn record(args: RecordArgs) -> CliResult {
                     claim_dir(&dir, true).map_err(|e| e.to_string())?;
                     let sim = fresh(&scene)?;
                     let begin = Instant::now();
-                    let report =
-                        record_new(&scene, sim, &dir, None, &mut |_, _, _| {}).map_err(|e| e.to_string())?;
+                    let report = record_new(&scene, sim, &dir, None, &mut |_, _, _| {}).map_err(|e| e.to_string())?;
                     let wall = begin.elapsed().as_secs_f64();
                     mode.bytes = Some(report.bytes);
                     if !args.keep {
