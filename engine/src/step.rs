@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::counters::timed;
 use crate::forces::contact::{spring_dashpot, ContactGeometry};
+use crate::gap_extremes::GapExtremes;
 use crate::neighbors::separation;
 use crate::params::Params;
 use crate::simulation::{SimError, Simulation};
@@ -68,7 +69,7 @@ impl Simulation {
             }
         });
 
-        timed(&mut times.contact, || {
+        self.contacts_touching = Some(timed(&mut times.contact, || {
             pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
             gather_contacts(
                 params,
@@ -78,8 +79,8 @@ impl Simulation {
                 &self.pair_force,
                 &mut self.forces.contact,
                 &mut self.forces.torque,
-            );
-        });
+            )
+        }));
 
         timed(&mut times.body_forces, || {
             let g = params.gravity;
@@ -324,7 +325,9 @@ pub(crate) fn wall_gaps(params: &Params, x: &Vec3, radius: f64) -> [(Vec3, f64);
     out
 }
 
-/// Sum, per particle, its pair forces in partner order, then its walls.
+/// Sum, per particle, its pair forces in partner order, then its walls;
+/// returns the pair and wall contacts and their smallest gap (each pair
+/// counted once, by its first particle).
 #[allow(clippy::too_many_arguments)]
 fn gather_contacts(
     params: &Params,
@@ -334,7 +337,7 @@ fn gather_contacts(
     pairs: &[PairForce],
     force: &mut [Vec3],
     torque: &mut [Vec3],
-) {
+) -> GapExtremes {
     let dt = params.dt;
     let law = &params.wall_law;
     force
@@ -342,7 +345,8 @@ fn gather_contacts(
         .zip(torque.par_iter_mut())
         .zip(wall_spring.par_iter_mut())
         .enumerate()
-        .for_each(|(k, ((f, t), springs))| {
+        .map(|(k, ((f, t), springs))| {
+            let mut touching = GapExtremes::NONE;
             let mut fk = Vec3::zeros();
             let mut tk = Vec3::zeros();
             for &index in neighbors.incident_pairs(k) {
@@ -351,6 +355,7 @@ fn gather_contacts(
                     continue;
                 }
                 if neighbors.pairs[index as usize][0] as usize == k {
+                    touching = touching.with(pf.gap, true);
                     fk += pf.force_on_i;
                     tk += pf.torque_on_i;
                 } else {
@@ -367,6 +372,7 @@ fn gather_contacts(
                     springs[slot] = Vec3::zeros();
                     continue;
                 }
+                touching = touching.with(gap, true);
                 let relative_velocity = p.velocity[k] + (r * p.angular_velocity[k]).cross(&normal);
                 let g = ContactGeometry {
                     overlap: -gap,
@@ -380,5 +386,7 @@ fn gather_contacts(
             }
             *f = fk;
             *t = tk;
-        });
+            touching
+        })
+        .reduce(|| GapExtremes::NONE, GapExtremes::merge)
 }
