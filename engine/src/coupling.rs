@@ -104,16 +104,21 @@ fn axis_weights(grid: &Grid, kernel: Kernel, axis: usize, x: f64) -> AxisWeights
     w
 }
 
+/// The cell holding `x` under cell binning (the same cell the general path
+/// of `for_each_weight` finds, without building the per-axis weight lists:
+/// this runs for every particle every step).
+#[inline]
+fn binned_cell(grid: &Grid, x: &Vec3) -> usize {
+    let cell = |a: usize| if a < grid.dimension { grid.cell_of(a, x[a]) } else { 0 };
+    let (nx, ny) = (grid.cells[0], grid.cells[1]);
+    cell(0) + nx * (cell(1) + ny * cell(2))
+}
+
 /// Call `f(cell, weight)` for every cell a particle at `x` touches; the
 /// weights sum to 1.
 pub fn for_each_weight(grid: &Grid, kernel: Kernel, x: &Vec3, mut f: impl FnMut(usize, f64)) {
     if kernel == Kernel::CellBinning {
-        // One cell, weight 1 (the same cell the general path finds, without
-        // building the per-axis weight lists: this runs for every particle
-        // every step).
-        let cell = |a: usize| if a < grid.dimension { grid.cell_of(a, x[a]) } else { 0 };
-        let (nx, ny) = (grid.cells[0], grid.cells[1]);
-        f(cell(0) + nx * (cell(1) + ny * cell(2)), 1.0);
+        f(binned_cell(grid, x), 1.0);
         return;
     }
     let w = [0, 1, 2].map(|a| axis_weights(grid, kernel, a, x[a]));
@@ -227,6 +232,10 @@ pub fn sample_at_particles(
         pressure_gradient: Vec3::zeros(),
     };
     out.resize(position.len(), unset);
+    if kernel == Kernel::CellBinning {
+        sample_binned(grid, fields, position, out);
+        return;
+    }
     out.par_iter_mut().zip(position.par_iter()).for_each(|(at, x)| {
         let mut u = Vec3::zeros();
         let mut gp = Vec3::zeros();
@@ -241,6 +250,39 @@ pub fn sample_at_particles(
         *at = FluidAtParticle {
             velocity: u,
             fluid_fraction: eps,
+            pressure_gradient: gp + fields.hydrostatic_gradient,
+        };
+    });
+}
+
+/// `sample_at_particles` under cell binning: each particle takes its cell's
+/// values. Written as the general gather's sums with the single weight 1
+/// (0 + 1·v), so the bits are the general path's, including a −0 field value
+/// becoming +0.
+fn sample_binned(grid: &Grid, fields: &CellFields, position: &[Vec3], out: &mut [FluidAtParticle]) {
+    let dimension = grid.dimension;
+    let n = grid.cell_count();
+    fn used(field: &[Vec<f64>; 3], a: usize, dimension: usize, n: usize) -> &[f64] {
+        if a < dimension {
+            &field[a][..n]
+        } else {
+            &[]
+        }
+    }
+    let velocity = [0, 1, 2].map(|a| used(fields.velocity, a, dimension, n));
+    let gradient = [0, 1, 2].map(|a| used(fields.pressure_gradient, a, dimension, n));
+    let fraction = &fields.fluid_fraction[..n];
+    out.par_iter_mut().zip(position.par_iter()).for_each(|(at, x)| {
+        let c = binned_cell(grid, x);
+        let mut u = Vec3::zeros();
+        let mut gp = Vec3::zeros();
+        for a in 0..dimension {
+            u[a] += velocity[a][c];
+            gp[a] += gradient[a][c];
+        }
+        *at = FluidAtParticle {
+            velocity: u,
+            fluid_fraction: 0.0 + fraction[c],
             pressure_gradient: gp + fields.hydrostatic_gradient,
         };
     });
@@ -571,6 +613,52 @@ mod tests {
                 (on_melt - on_particles).abs() < 1e-12 * on_particles.abs().max(1e-9),
                 "axis {a}: {on_melt} vs {on_particles}"
             );
+        }
+    }
+
+    #[test]
+    fn binned_sampling_is_the_weighted_gather_bit_for_bit() {
+        // The cell-binning fast path against `interpolate` (the general
+        // Σ w f over `for_each_weight`), with −0 and ±values in the fields.
+        for grid in [grid_2d(false), grid_2d(true), grid_3d()] {
+            let (x, _) = scatter(&grid, 500);
+            let n = grid.cell_count();
+            let field = |seed: f64| -> Vec<f64> {
+                (0..n)
+                    .map(|k| {
+                        if k % 7 == 3 {
+                            -0.0
+                        } else {
+                            (k as f64 * 0.61 + seed).sin()
+                        }
+                    })
+                    .collect()
+            };
+            let u = [field(0.0), field(1.0), field(2.0)];
+            let g = [field(3.0), field(4.0), field(5.0)];
+            let eps = field(6.0);
+            let fields = CellFields {
+                velocity: &u,
+                fluid_fraction: &eps,
+                pressure_gradient: &g,
+                hydrostatic_gradient: Vec3::new(0.0, -26000.0, 0.0),
+            };
+            let mut got = Vec::new();
+            sample_at_particles(&grid, Kernel::CellBinning, &fields, &x, &mut got);
+            for (at, p) in got.iter().zip(&x) {
+                let bits = |v: f64| v.to_bits();
+                let gather = |f: &[f64]| interpolate(&grid, Kernel::CellBinning, f, p);
+                assert_eq!(bits(at.fluid_fraction), bits(gather(&eps)));
+                for a in 0..3 {
+                    let (ua, ga) = if a < grid.dimension {
+                        (gather(&u[a]), gather(&g[a]))
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    assert_eq!(bits(at.velocity[a]), bits(ua));
+                    assert_eq!(bits(at.pressure_gradient[a]), bits(ga + fields.hydrostatic_gradient[a]));
+                }
+            }
         }
     }
 

@@ -297,13 +297,26 @@ impl Grid {
 
     /// Cell index along `axis` that contains coordinate x, clamped to the box
     /// (wrapped if periodic).
+    ///
+    /// The index is ⌊(x − lo)/h⌋ taken by a saturating cast (truncation
+    /// toward zero, one instruction) rather than `f64::floor` (a library
+    /// call on baseline x86-64): the two agree wherever the clamp to the box
+    /// does not decide, and the periodic branch corrects truncation to floor
+    /// below zero.
+    #[inline]
     pub fn cell_of(&self, axis: usize, x: f64) -> usize {
-        let n = self.cells[axis];
-        let f = ((x - self.lo[axis]) / self.spacing[axis]).floor();
+        let n = self.cells[axis] as i64;
+        let t = (x - self.lo[axis]) / self.spacing[axis];
+        let truncated = t as i64;
         if self.periodic(axis) && axis < self.dimension {
-            (f as i64).rem_euclid(n as i64) as usize
+            let floor = if (truncated as f64) > t {
+                truncated.saturating_sub(1)
+            } else {
+                truncated
+            };
+            floor.rem_euclid(n) as usize
         } else {
-            f.clamp(0.0, (n - 1) as f64) as usize
+            truncated.clamp(0, n - 1) as usize
         }
     }
 
@@ -326,6 +339,35 @@ mod tests {
 
     fn walls() -> [[SideKind; 2]; 3] {
         [[SideKind::Wall; 2]; 3]
+    }
+
+    #[test]
+    fn cell_of_is_the_clamped_or_wrapped_floor() {
+        // Against ⌊(x − lo)/h⌋ by f64::floor, clamped (walls) or wrapped
+        // (periodic), over points inside, outside and on cell faces.
+        let mut sides = walls();
+        sides[0] = [SideKind::Periodic; 2];
+        let g = Grid::new(2, [7, 5, 1], [-0.01, 0.02, 0.0], [0.06, 0.07, 0.004], sides, vec![]).unwrap();
+        let reference = |axis: usize, x: f64| {
+            let f = ((x - g.lo[axis]) / g.spacing[axis]).floor();
+            let n = g.cells[axis];
+            if g.periodic(axis) && axis < g.dimension {
+                (f as i64).rem_euclid(n as i64) as usize
+            } else {
+                f.clamp(0.0, (n - 1) as f64) as usize
+            }
+        };
+        for axis in 0..3 {
+            for k in -400..=400 {
+                let faces = g.lo[axis] + k as f64 * 0.25 * g.spacing[axis];
+                for x in [faces, faces + 1e-7, faces - 1e-7, faces * 1.000_000_1] {
+                    assert_eq!(g.cell_of(axis, x), reference(axis, x), "axis {axis}, x = {x:e}");
+                }
+            }
+            for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300] {
+                assert_eq!(g.cell_of(axis, x), reference(axis, x), "axis {axis}, x = {x:e}");
+            }
+        }
     }
 
     #[test]

@@ -60,16 +60,26 @@ pub(crate) fn drag_coefficient(fluid: &FluidModel, local: &[FluidAtParticle], p:
     )
 }
 
+/// A term below |sum| × 2⁻⁵⁵ leaves a round-to-nearest sum unchanged.
+const NEGLIGIBLE_TERM: f64 = 1.0 / (1u64 << 55) as f64;
+
 /// The fraction of the way to its terminal velocity a particle relaxes in one
 /// step, 1 − e^{−x}, x = c dt/m, without cancellation for small x.
 #[inline]
 pub(crate) fn relaxed_fraction(x: f64) -> f64 {
     if x < 0.5 {
-        // x − x²/2! + x³/3! − …, 18 terms: the next is below 0.5¹⁹/19! ≈ 2e-23.
+        // x − x²/2! + x³/3! − …, up to 18 terms: the next is below
+        // 0.5¹⁹/19! ≈ 2e-23. The terms shrink in magnitude, so once one is
+        // below |sum|·2⁻⁵⁵ (under a quarter of the sum's ulp, even just
+        // below a power of two) adding it, and every later one, rounds back
+        // to the same sum: stopping there gives the same bits as all 18.
         let mut term = x;
         let mut sum = x;
         for n in 2..=18 {
             term *= -x / n as f64;
+            if term.abs() < sum.abs() * NEGLIGIBLE_TERM {
+                break;
+            }
             sum += term;
         }
         sum
@@ -94,7 +104,7 @@ pub(crate) fn drag(
     fluid: &FluidModel,
     local: &[FluidAtParticle],
     p: &ParticleState,
-    other: &(dyn Fn(usize) -> Vec3 + Sync),
+    other: &(impl Fn(usize) -> Vec3 + Sync),
     out: &mut [Vec3],
     response: &mut [f64],
     effective_mass: &mut [f64],
@@ -138,6 +148,35 @@ pub(crate) fn drag(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn relaxed_fraction_stops_the_series_without_changing_a_bit() {
+        // The full 18-term series, term by term as before the early stop.
+        let full = |x: f64| {
+            let mut term = x;
+            let mut sum = x;
+            for n in 2..=18 {
+                term *= -x / n as f64;
+                sum += term;
+            }
+            sum
+        };
+        let mut x: f64 = 1e-300;
+        while x < 0.5 {
+            for y in [
+                x,
+                x * (1.0 + 1e-9),
+                f64::from_bits(x.to_bits() + 1),
+                f64::from_bits(x.to_bits() - 1),
+            ] {
+                if y > 0.0 && y < 0.5 {
+                    assert_eq!(relaxed_fraction(y).to_bits(), full(y).to_bits(), "x = {y:e}");
+                }
+            }
+            x *= 1.0137;
+        }
+        assert_eq!(relaxed_fraction(0.0), 0.0);
+    }
 
     #[test]
     fn relaxed_fraction_is_accurate_across_the_switch() {
