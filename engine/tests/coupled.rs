@@ -33,7 +33,7 @@ fn coupled_hashes_match_for_one_and_two_threads_and_across_a_restore() {
     // say so in the commit (`mush run cases/bench_injection_quarter.toml --steps 300`).
     assert_eq!(
         one.state().hash().to_hex(),
-        "6694f450b562371ac492cff153d241727e32b0d3a8a7d2e5db868b07a86455eb"
+        "30067b2a1997bbb423827f52b5d418515bc30b635a0d301751ed413e21c87b0b"
     );
 
     let restored = State::from_bytes(&checkpoint).unwrap();

@@ -90,13 +90,12 @@ pub fn beta_over_solid_fraction(law: DragLaw, g: &DragInput) -> f64 {
     let eta = g.viscosity;
     let eps = g.fluid_fraction;
     let phi = 1.0 - eps;
-    // Each found only by the laws that use it (two divisions a particle).
-    let stokes = || 18.0 * eta / (d * d);
+    let stokes = 18.0 * eta / (d * d);
     // Reynolds number on the superficial slip ε_f|u − v|.
-    let re_superficial = || eps * g.fluid_density * d * g.slip_speed / eta;
+    let re_superficial = eps * g.fluid_density * d * g.slip_speed / eta;
     match law {
-        DragLaw::Stokes => stokes(),
-        DragLaw::SchillerNaumann => stokes() * schiller_naumann_correction(g.fluid_density * d * g.slip_speed / eta),
+        DragLaw::Stokes => stokes,
+        DragLaw::SchillerNaumann => stokes * schiller_naumann_correction(g.fluid_density * d * g.slip_speed / eta),
         DragLaw::WenYu => wen_yu(g),
         DragLaw::Gidaspow => {
             if eps <= GIDASPOW_SWITCH {
@@ -116,7 +115,6 @@ pub fn beta_over_solid_fraction(law: DragLaw, g: &DragInput) -> f64 {
             // C_D|w| is written as (0.63 √|w| + 4.8 √(η/(ε_f ρ_f d)))², finite at |w| = 0.
             let root = 0.63 * g.slip_speed.sqrt() + 4.8 * (eta / (eps * g.fluid_density * d)).sqrt();
             let cd_times_slip = root * root;
-            let re_superficial = re_superficial();
             let chi = if re_superficial > 0.0 {
                 let log10_re = math::ln(re_superficial) / std::f64::consts::LN_10;
                 3.7 - 0.65 * math::exp(-0.5 * (1.5 - log10_re) * (1.5 - log10_re))
@@ -130,14 +128,14 @@ pub fn beta_over_solid_fraction(law: DragLaw, g: &DragInput) -> f64 {
             // F = 10Φ/ε² + ε²(1 + 1.5√Φ) + 0.413 Re/(24ε²)·(1/ε + 3εΦ + 8.4 Re^−0.343)
             //     / (1 + 10^{3Φ} Re^{−(1+4Φ)/2}).
             let viscous = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * phi.sqrt());
-            let re = re_superficial();
-            let inertial = if re > 0.0 {
+            let inertial = if re_superficial > 0.0 {
+                let re = re_superficial;
                 0.413 * re / (24.0 * eps * eps) * (1.0 / eps + 3.0 * eps * phi + 8.4 * math::pow(re, -0.343))
                     / (1.0 + math::pow(10.0, 3.0 * phi) * math::pow(re, -(1.0 + 4.0 * phi) / 2.0))
             } else {
                 0.0
             };
-            stokes() * eps * (viscous + inertial)
+            stokes * eps * (viscous + inertial)
         }
         DragLaw::CarmanKozeny => {
             // Per unit mass 3ηv_f/(2αρ_p d²) → per unit volume k = 3η/(2αd²),
@@ -156,7 +154,7 @@ pub fn beta(law: DragLaw, g: &DragInput) -> f64 {
 /// The drag coefficient of one particle, c = V_p β_d/(1 − ε_f) (kg/s):
 /// F_drag = c (u_f − v_p), and m/c is the drag relaxation time.
 pub fn particle_drag_coefficient(law: DragLaw, g: &DragInput) -> f64 {
-    let volume = PI / 6.0 * g.diameter * g.diameter * g.diameter;
+    let volume = PI * g.diameter * g.diameter * g.diameter / 6.0;
     volume * beta_over_solid_fraction(law, g)
 }
 
@@ -173,8 +171,7 @@ fn ergun(g: &DragInput) -> f64 {
     let eps = g.fluid_fraction;
     let phi = 1.0 - eps;
     let d = g.diameter;
-    // Over one denominator ε_f d²: one division a particle.
-    (150.0 * phi * g.viscosity + 1.75 * g.fluid_density * g.slip_speed * eps * d) / (eps * d * d)
+    150.0 * phi * g.viscosity / (eps * d * d) + 1.75 * g.fluid_density * g.slip_speed / d
 }
 
 #[cfg(test)]

@@ -63,18 +63,6 @@ pub(crate) fn drag_coefficient(fluid: &FluidModel, local: &[FluidAtParticle], p:
 /// A term below |sum| × 2⁻⁵⁵ leaves a round-to-nearest sum unchanged.
 const NEGLIGIBLE_TERM: f64 = 1.0 / (1u64 << 55) as f64;
 
-/// 1/n for n = 0..=18 (entries 0 and 1 unused): the series' factors x/n as
-/// products, no division per term.
-const RECIPROCALS: [f64; 19] = {
-    let mut r = [0.0; 19];
-    let mut n = 1;
-    while n < 19 {
-        r[n] = 1.0 / n as f64;
-        n += 1;
-    }
-    r
-};
-
 /// The fraction of the way to its terminal velocity a particle relaxes in one
 /// step, 1 − e^{−x}, x = c dt/m, without cancellation for small x.
 #[inline]
@@ -87,8 +75,8 @@ pub(crate) fn relaxed_fraction(x: f64) -> f64 {
         // to the same sum: stopping there gives the same bits as all 18.
         let mut term = x;
         let mut sum = x;
-        for reciprocal in &RECIPROCALS[2..] {
-            term *= -x * reciprocal;
+        for n in 2..=18 {
+            term *= -x / n as f64;
             if term.abs() < sum.abs() * NEGLIGIBLE_TERM {
                 break;
             }
@@ -122,7 +110,6 @@ pub(crate) fn drag(
     effective_mass: &mut [f64],
 ) {
     let dt = params.dt;
-    let inv_dt = 1.0 / dt;
     out.par_iter_mut()
         .zip(response.par_iter_mut())
         .zip(effective_mass.par_iter_mut())
@@ -141,17 +128,15 @@ pub(crate) fn drag(
                     (c * (melt_velocity - v_new), c)
                 }
                 DragIntegrator::Exponential => {
-                    // Two divisions per particle (1/c and m_eff); the rest
-                    // are products with 1/m and 1/dt.
                     let f_other = other(k);
-                    let x = c * dt * params.inv_mass[k];
+                    let x = c * dt / m;
                     let fraction = relaxed_fraction(x);
-                    let terminal = melt_velocity + f_other * (1.0 / c);
+                    let terminal = melt_velocity + f_other / c;
                     // v' − v = (v_T − v)(1 − e^{−x}).
                     let dv = (terminal - v) * fraction;
                     // An extra force ΔF moves v' by ΔF (1 − e^{−x})/c: m_eff = c dt/(1 − e^{−x}).
                     let m_exp = c * dt / fraction;
-                    (m * inv_dt * dv - f_other, (m_exp - m).max(0.0) * inv_dt)
+                    (m * dv / dt - f_other, (m_exp - m).max(0.0) / dt)
                 }
             };
             *f = force;
@@ -166,12 +151,12 @@ mod tests {
 
     #[test]
     fn relaxed_fraction_stops_the_series_without_changing_a_bit() {
-        // The full 18-term series, term by term.
+        // The full 18-term series, term by term as before the early stop.
         let full = |x: f64| {
             let mut term = x;
             let mut sum = x;
             for n in 2..=18 {
-                term *= -x * (1.0 / n as f64);
+                term *= -x / n as f64;
                 sum += term;
             }
             sum
