@@ -85,17 +85,19 @@ pub fn schiller_naumann_correction(re: f64) -> f64 {
 }
 
 /// k = β_d/(1 − ε_f) (kg m⁻³ s⁻¹) of a law; F_drag = V_p k (u_f − v_p).
+#[inline]
 pub fn beta_over_solid_fraction(law: DragLaw, g: &DragInput) -> f64 {
     let d = g.diameter;
     let eta = g.viscosity;
     let eps = g.fluid_fraction;
     let phi = 1.0 - eps;
-    let stokes = 18.0 * eta / (d * d);
+    // Each found only by the laws that use it.
+    let stokes = || 18.0 * eta / (d * d);
     // Reynolds number on the superficial slip ε_f|u − v|.
-    let re_superficial = eps * g.fluid_density * d * g.slip_speed / eta;
+    let re_superficial = || eps * g.fluid_density * d * g.slip_speed / eta;
     match law {
-        DragLaw::Stokes => stokes,
-        DragLaw::SchillerNaumann => stokes * schiller_naumann_correction(g.fluid_density * d * g.slip_speed / eta),
+        DragLaw::Stokes => stokes(),
+        DragLaw::SchillerNaumann => stokes() * schiller_naumann_correction(g.fluid_density * d * g.slip_speed / eta),
         DragLaw::WenYu => wen_yu(g),
         DragLaw::Gidaspow => {
             if eps <= GIDASPOW_SWITCH {
@@ -115,6 +117,7 @@ pub fn beta_over_solid_fraction(law: DragLaw, g: &DragInput) -> f64 {
             // C_D|w| is written as (0.63 √|w| + 4.8 √(η/(ε_f ρ_f d)))², finite at |w| = 0.
             let root = 0.63 * g.slip_speed.sqrt() + 4.8 * (eta / (eps * g.fluid_density * d)).sqrt();
             let cd_times_slip = root * root;
+            let re_superficial = re_superficial();
             let chi = if re_superficial > 0.0 {
                 let log10_re = math::ln(re_superficial) / std::f64::consts::LN_10;
                 3.7 - 0.65 * math::exp(-0.5 * (1.5 - log10_re) * (1.5 - log10_re))
@@ -128,14 +131,14 @@ pub fn beta_over_solid_fraction(law: DragLaw, g: &DragInput) -> f64 {
             // F = 10Φ/ε² + ε²(1 + 1.5√Φ) + 0.413 Re/(24ε²)·(1/ε + 3εΦ + 8.4 Re^−0.343)
             //     / (1 + 10^{3Φ} Re^{−(1+4Φ)/2}).
             let viscous = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * phi.sqrt());
-            let inertial = if re_superficial > 0.0 {
-                let re = re_superficial;
+            let re = re_superficial();
+            let inertial = if re > 0.0 {
                 0.413 * re / (24.0 * eps * eps) * (1.0 / eps + 3.0 * eps * phi + 8.4 * math::pow(re, -0.343))
                     / (1.0 + math::pow(10.0, 3.0 * phi) * math::pow(re, -(1.0 + 4.0 * phi) / 2.0))
             } else {
                 0.0
             };
-            stokes * eps * (viscous + inertial)
+            stokes() * eps * (viscous + inertial)
         }
         DragLaw::CarmanKozeny => {
             // Per unit mass 3ηv_f/(2αρ_p d²) → per unit volume k = 3η/(2αd²),
@@ -153,6 +156,7 @@ pub fn beta(law: DragLaw, g: &DragInput) -> f64 {
 
 /// The drag coefficient of one particle, c = V_p β_d/(1 − ε_f) (kg/s):
 /// F_drag = c (u_f − v_p), and m/c is the drag relaxation time.
+#[inline]
 pub fn particle_drag_coefficient(law: DragLaw, g: &DragInput) -> f64 {
     let volume = PI * g.diameter * g.diameter * g.diameter / 6.0;
     volume * beta_over_solid_fraction(law, g)
