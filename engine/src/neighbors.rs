@@ -17,6 +17,9 @@ pub(crate) struct NeighborList {
     /// that involve particle k, by increasing partner.
     pub start: Vec<u32>,
     pub incident: Vec<u32>,
+    /// `pairs[row[k]..row[k+1]]` are the pairs (k, j > k): the tail of
+    /// k's incident list, contiguous.
+    pub row: Vec<u32>,
     /// Positions when the list was built (for the rebuild test).
     built_at: Vec<Vec3>,
     /// Surface separation out to which pairs are kept (m).
@@ -42,6 +45,9 @@ pub(crate) fn separation(params: &Params, xi: &Vec3, xj: &Vec3) -> Vec3 {
 /// Cells at least `cutoff` wide find the same pairs at any size.
 const MAX_CELLS_PER_PARTICLE: usize = 4;
 const MIN_CELL_BOUND: usize = 64;
+
+/// Particles per task of the staleness test.
+const STALE_CHUNK: usize = 2048;
 
 /// The most cells a grid for `n` particles has.
 pub(crate) fn grid_cells_bound(n: f64) -> f64 {
@@ -80,10 +86,19 @@ impl NeighborList {
         }
         let limit = 0.5 * params.skin;
         let limit2 = limit * limit;
+        let periodic = params.periodic.iter().any(|&p| p);
         position
-            .par_iter()
-            .zip(&self.built_at)
-            .any(|(x, x0)| separation(params, x0, x).norm_squared() > limit2)
+            .par_chunks(STALE_CHUNK)
+            .zip(self.built_at.par_chunks(STALE_CHUNK))
+            .any(|(xs, x0s)| {
+                if periodic {
+                    xs.iter()
+                        .zip(x0s)
+                        .any(|(x, x0)| separation(params, x0, x).norm_squared() > limit2)
+                } else {
+                    xs.iter().zip(x0s).any(|(x, x0)| (x - x0).norm_squared() > limit2)
+                }
+            })
     }
 
     /// Rebuild from the current positions.
@@ -196,11 +211,28 @@ impl NeighborList {
             }
         }
         self.start = count;
+        let mut row = vec![0u32; n + 1];
+        for p in &self.pairs {
+            row[p[0] as usize + 1] += 1;
+        }
+        for k in 0..n {
+            row[k + 1] += row[k];
+        }
+        self.row = row;
         self.built_at = position.to_vec();
         self.rebuilds += 1;
     }
 
     pub fn incident_pairs(&self, k: usize) -> &[u32] {
         &self.incident[self.start[k] as usize..self.start[k + 1] as usize]
+    }
+
+    /// k's incident pairs split as its list orders them: those (i < k, k)
+    /// by increasing i, then the index range of those (k, j > k).
+    #[inline]
+    pub fn split_incident(&self, k: usize) -> (&[u32], std::ops::Range<usize>) {
+        let own = self.row[k] as usize..self.row[k + 1] as usize;
+        let lower_end = self.start[k + 1] as usize - own.len();
+        (&self.incident[self.start[k] as usize..lower_end], own)
     }
 }

@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 
 use crate::counters::timed;
-use crate::forces::contact::{spring_dashpot, ContactGeometry};
+use crate::forces::contact::{spring_dashpot, spring_dashpot_damped, ContactGeometry};
 use crate::neighbors::separation;
 use crate::params::Params;
 use crate::simulation::{SimError, Simulation};
@@ -68,6 +68,26 @@ impl Simulation {
             }
         });
 
+        let melt = &mut self.melt;
+        if self.coupling.is_none() && melt.fluid.is_none() && melt.lubrication.is_none() {
+            timed(&mut times.contact, || {
+                pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
+                gather_and_integrate(
+                    params,
+                    &mut state.particles,
+                    &mut state.contacts.wall_spring,
+                    &self.neighbors,
+                    &self.pair_force,
+                    &mut self.forces,
+                    self.damping_rate,
+                );
+            });
+            state.step += 1;
+            state.time = state.step as f64 * params.dt;
+            times.steps += 1;
+            return Ok(());
+        }
+
         timed(&mut times.contact, || {
             pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
             gather_contacts(
@@ -90,7 +110,6 @@ impl Simulation {
                 .for_each(|(f, m)| *f = g * *m);
         });
 
-        let melt = &mut self.melt;
         if melt.fluid.is_some() {
             timed(&mut times.buoyancy, || {
                 melt.buoyancy(params, &state.particles, &mut self.forces)
@@ -268,46 +287,69 @@ fn contact_velocity(p: &ParticleState, i: usize, j: usize, normal: &Vec3) -> Vec
     p.velocity[i] - p.velocity[j] + (ri * p.angular_velocity[i] + rj * p.angular_velocity[j]).cross(normal)
 }
 
+/// Pairs per parallel task. A pair's arithmetic does not depend on the
+/// split, so neither do the bits.
+const PAIR_CHUNK: usize = 1024;
+/// Particles per parallel task of the gather.
+const PARTICLE_CHUNK: usize = 512;
+
 /// Spring–dashpot for every candidate pair, each into its own slot.
 fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHistory, out: &mut Vec<PairForce>) {
     out.resize(contacts.pairs.len(), PairForce::default());
     let dt = params.dt;
     let law = &params.particle_law;
-    out.par_iter_mut()
-        .zip(contacts.pair_spring.par_iter_mut())
-        .zip(contacts.pairs.par_iter())
-        .for_each(|((slot, spring), pair)| {
-            let (i, j) = (pair[0] as usize, pair[1] as usize);
-            let d = separation(params, &p.position[i], &p.position[j]);
-            let distance = d.norm();
-            let gap = distance - p.radius[i] - p.radius[j];
-            if gap >= 0.0 {
-                *spring = Vec3::zeros();
-                *slot = PairForce {
-                    gap,
-                    ..Default::default()
+    let periodic = params.periodic.iter().any(|&a| a);
+    out.par_chunks_mut(PAIR_CHUNK)
+        .zip(contacts.pair_spring.par_chunks_mut(PAIR_CHUNK))
+        .zip(contacts.pairs.par_chunks(PAIR_CHUNK))
+        .for_each(|((slots, springs), pairs)| {
+            // m* and η_n of the last two masses seen: a bed of one species
+            // computes them once per task.
+            let mut masses = (f64::NAN, f64::NAN);
+            let (mut reduced_mass, mut eta_n) = (0.0, 0.0);
+            for ((slot, spring), pair) in slots.iter_mut().zip(springs.iter_mut()).zip(pairs) {
+                let (i, j) = (pair[0] as usize, pair[1] as usize);
+                let d = if periodic {
+                    separation(params, &p.position[i], &p.position[j])
+                } else {
+                    p.position[j] - p.position[i]
                 };
-                return;
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let distance = d.norm();
+                let gap = distance - ri - rj;
+                if gap >= 0.0 {
+                    *spring = Vec3::zeros();
+                    *slot = PairForce {
+                        gap,
+                        ..Default::default()
+                    };
+                    continue;
+                }
+                let normal = d / distance;
+                let (mi, mj) = (params.mass[i], params.mass[j]);
+                if (mi, mj) != masses {
+                    masses = (mi, mj);
+                    reduced_mass = mi * mj / (mi + mj);
+                    eta_n = law.normal_damping(reduced_mass);
+                }
+                let g = ContactGeometry {
+                    overlap: -gap,
+                    normal,
+                    relative_velocity: contact_velocity(p, i, j, &normal),
+                    reduced_mass,
+                };
+                let f = spring_dashpot_damped(law, &g, eta_n, spring, dt);
+                let lever_i = ri * normal;
+                let lever_j = rj * normal;
+                *slot = PairForce {
+                    force_on_i: f.normal + f.tangential,
+                    torque_on_i: lever_i.cross(&f.tangential),
+                    // j feels −F_t at −R_j n: (−R_j n) × (−F_t) = R_j n × F_t.
+                    torque_on_j: lever_j.cross(&f.tangential),
+                    gap,
+                    active: true,
+                };
             }
-            let normal = d / distance;
-            let (mi, mj) = (params.mass[i], params.mass[j]);
-            let g = ContactGeometry {
-                overlap: -gap,
-                normal,
-                relative_velocity: contact_velocity(p, i, j, &normal),
-                reduced_mass: mi * mj / (mi + mj),
-            };
-            let f = spring_dashpot(law, &g, spring, dt);
-            let lever_i = p.radius[i] * normal;
-            let lever_j = p.radius[j] * normal;
-            *slot = PairForce {
-                force_on_i: f.normal + f.tangential,
-                torque_on_i: lever_i.cross(&f.tangential),
-                // j feels −F_t at −R_j n: (−R_j n) × (−F_t) = R_j n × F_t.
-                torque_on_j: lever_j.cross(&f.tangential),
-                gap,
-                active: true,
-            };
         });
 }
 
@@ -324,6 +366,76 @@ pub(crate) fn wall_gaps(params: &Params, x: &Vec3, radius: f64) -> [(Vec3, f64);
     out
 }
 
+/// One particle as the gather sees it: its own state and wall springs.
+struct Own<'a> {
+    k: usize,
+    x: Vec3,
+    v: Vec3,
+    w: Vec3,
+    r: f64,
+    springs: &'a mut [Vec3; WALL_SLOTS],
+}
+
+/// Particle k's contact force and torque: its pairs in partner order (those
+/// below it, then its own row), then its walls.
+#[inline]
+fn particle_contacts(
+    params: &Params,
+    neighbors: &crate::neighbors::NeighborList,
+    pairs: &[PairForce],
+    own: Own<'_>,
+) -> (Vec3, Vec3) {
+    let mut fk = Vec3::zeros();
+    let mut tk = Vec3::zeros();
+    let (lower, row) = neighbors.split_incident(own.k);
+    for &index in lower {
+        let pf = &pairs[index as usize];
+        if pf.active {
+            fk -= pf.force_on_i;
+            tk += pf.torque_on_j;
+        }
+    }
+    for pf in &pairs[row] {
+        if pf.active {
+            fk += pf.force_on_i;
+            tk += pf.torque_on_i;
+        }
+    }
+    let law = &params.wall_law;
+    let r = own.r;
+    for axis in 0..3 {
+        for side in 0..2 {
+            let slot = 2 * axis + side;
+            if !params.wall_active[slot] {
+                continue;
+            }
+            let gap = if side == 0 {
+                own.x[axis] - params.lo[axis] - r
+            } else {
+                params.hi[axis] - own.x[axis] - r
+            };
+            if gap >= 0.0 {
+                own.springs[slot] = Vec3::zeros();
+                continue;
+            }
+            let mut e = Vec3::zeros();
+            e[axis] = 1.0;
+            let normal = if side == 0 { -e } else { e };
+            let relative_velocity = own.v + (r * own.w).cross(&normal);
+            let g = ContactGeometry {
+                overlap: -gap,
+                normal,
+                relative_velocity,
+                reduced_mass: params.mass[own.k],
+            };
+            let c = spring_dashpot(law, &g, &mut own.springs[slot], params.dt);
+            fk += c.normal + c.tangential;
+            tk += (r * normal).cross(&c.tangential);
+        }
+    }
+    (fk, tk)
+}
+
 /// Sum, per particle, its pair forces in partner order, then its walls.
 #[allow(clippy::too_many_arguments)]
 fn gather_contacts(
@@ -335,50 +447,85 @@ fn gather_contacts(
     force: &mut [Vec3],
     torque: &mut [Vec3],
 ) {
-    let dt = params.dt;
-    let law = &params.wall_law;
     force
-        .par_iter_mut()
-        .zip(torque.par_iter_mut())
-        .zip(wall_spring.par_iter_mut())
+        .par_chunks_mut(PARTICLE_CHUNK)
+        .zip(torque.par_chunks_mut(PARTICLE_CHUNK))
+        .zip(wall_spring.par_chunks_mut(PARTICLE_CHUNK))
         .enumerate()
-        .for_each(|(k, ((f, t), springs))| {
-            let mut fk = Vec3::zeros();
-            let mut tk = Vec3::zeros();
-            for &index in neighbors.incident_pairs(k) {
-                let pf = &pairs[index as usize];
-                if !pf.active {
-                    continue;
-                }
-                if neighbors.pairs[index as usize][0] as usize == k {
-                    fk += pf.force_on_i;
-                    tk += pf.torque_on_i;
-                } else {
-                    fk -= pf.force_on_i;
-                    tk += pf.torque_on_j;
-                }
-            }
-            let r = p.radius[k];
-            for (slot, (normal, gap)) in wall_gaps(params, &p.position[k], r).into_iter().enumerate() {
-                if !params.wall_active[slot] {
-                    continue;
-                }
-                if gap >= 0.0 {
-                    springs[slot] = Vec3::zeros();
-                    continue;
-                }
-                let relative_velocity = p.velocity[k] + (r * p.angular_velocity[k]).cross(&normal);
-                let g = ContactGeometry {
-                    overlap: -gap,
-                    normal,
-                    relative_velocity,
-                    reduced_mass: params.mass[k],
+        .for_each(|(chunk, ((fs, ts), ss))| {
+            let base = chunk * PARTICLE_CHUNK;
+            for (o, ((f, t), springs)) in fs.iter_mut().zip(ts.iter_mut()).zip(ss.iter_mut()).enumerate() {
+                let k = base + o;
+                let own = Own {
+                    k,
+                    x: p.position[k],
+                    v: p.velocity[k],
+                    w: p.angular_velocity[k],
+                    r: p.radius[k],
+                    springs,
                 };
-                let c = spring_dashpot(law, &g, &mut springs[slot], dt);
-                fk += c.normal + c.tangential;
-                tk += (r * normal).cross(&c.tangential);
+                (*f, *t) = particle_contacts(params, neighbors, pairs, own);
             }
-            *f = fk;
-            *t = tk;
+        });
+}
+
+/// In a scene of contacts and gravity alone: the gather, gravity and the
+/// integration in one pass over the particles (each particle's gather reads
+/// only the pair slots and its own state, so it may move right after).
+/// The same arithmetic as the three stages one after another.
+#[allow(clippy::too_many_arguments)]
+fn gather_and_integrate(
+    params: &Params,
+    p: &mut ParticleState,
+    wall_spring: &mut [[Vec3; WALL_SLOTS]],
+    neighbors: &crate::neighbors::NeighborList,
+    pairs: &[PairForce],
+    forces: &mut crate::forces::ForceBreakdown,
+    damping_rate: f64,
+) {
+    let kick = crate::integrate::Kick::new(params, damping_rate);
+    let g = params.gravity;
+    let ParticleState {
+        position,
+        velocity,
+        angular_velocity,
+        radius,
+        ..
+    } = p;
+    let c = PARTICLE_CHUNK;
+    forces
+        .contact
+        .par_chunks_mut(c)
+        .zip(forces.torque.par_chunks_mut(c))
+        .zip(forces.gravity.par_chunks_mut(c))
+        .zip(wall_spring.par_chunks_mut(c))
+        .zip(position.par_chunks_mut(c))
+        .zip(velocity.par_chunks_mut(c))
+        .zip(angular_velocity.par_chunks_mut(c))
+        .enumerate()
+        .for_each(|(chunk, ((((((fs, ts), gs), ss), xs), vs), ws))| {
+            let base = chunk * c;
+            let each = fs
+                .iter_mut()
+                .zip(ts.iter_mut())
+                .zip(gs.iter_mut())
+                .zip(ss.iter_mut())
+                .zip(xs.iter_mut())
+                .zip(vs.iter_mut())
+                .zip(ws.iter_mut());
+            for (o, ((((((f, t), gravity), springs), x), v), w)) in each.enumerate() {
+                let k = base + o;
+                let own = Own {
+                    k,
+                    x: *x,
+                    v: *v,
+                    w: *w,
+                    r: radius[k],
+                    springs,
+                };
+                (*f, *t) = particle_contacts(params, neighbors, pairs, own);
+                *gravity = g * params.mass[k];
+                kick.apply(k, x, v, w, *f + *gravity, *t);
+            }
         });
 }

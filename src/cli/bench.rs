@@ -46,6 +46,12 @@ pub struct DemArgs {
     /// Steps of the timed phase.
     #[arg(long, default_value_t = 20_000)]
     pub timed: u64,
+    /// Keep the state after the settle phase in this directory
+    /// (`<scene>.settled-<steps>.state`) and start from it when it is there:
+    /// the timed phase is the same bits either way, and profiles of the timed
+    /// phase need not run the settle.
+    #[arg(long)]
+    pub settled: Option<PathBuf>,
 }
 
 pub fn main(args: Args) -> CliResult {
@@ -66,15 +72,39 @@ fn dem(args: DemArgs) -> CliResult {
     for path in &args.scenes {
         for &threads in &args.threads {
             let scene = Scene::from_file(path, &[format!("numerics.threads={threads}")]).map_err(|e| e.to_string())?;
-            let mut sim = Simulation::new(&scene).map_err(|e| e.to_string())?;
-            let n = sim.state().len();
             let name = path.file_name().unwrap_or_default().to_string_lossy().to_string();
+            let cached = args.settled.as_ref().map(|dir| {
+                let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+                dir.join(format!("{stem}.settled-{}.state", args.settle))
+            });
+            let mut sim = match cached.as_ref().filter(|c| c.exists()) {
+                Some(c) => {
+                    let bytes = std::fs::read(c).map_err(|e| format!("{}: {e}", c.display()))?;
+                    let state = mush_engine::State::from_bytes(&bytes)
+                        .ok_or_else(|| format!("{}: not a mush state file", c.display()))?;
+                    Simulation::from_state(&scene, state).map_err(|e| e.to_string())?
+                }
+                None => Simulation::new(&scene).map_err(|e| e.to_string())?,
+            };
+            let n = sim.state().len();
             for (phase, steps) in [("settle", args.settle), ("timed", args.timed)] {
+                let steps = if phase == "settle" { steps - sim.state().step.min(steps) } else { steps };
                 let start = Instant::now();
                 for _ in 0..steps {
                     sim.step();
                 }
                 let wall = start.elapsed().as_secs_f64();
+                if phase == "settle" {
+                    if let Some(c) = cached.as_ref().filter(|c| !c.exists()) {
+                        if let Some(dir) = c.parent() {
+                            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                        }
+                        super::run::write_atomically(c, &sim.state().to_bytes())?;
+                    }
+                }
+                if steps == 0 {
+                    continue;
+                }
                 let hash = if phase == "timed" {
                     sim.state().hash().to_hex().to_string()
                 } else {

@@ -33,9 +33,21 @@ pub struct ContactForce {
 /// that spring and dashpot together give exactly the cap (LAMMPS
 /// `gran/hooke/history` convention). `spring` is updated in place.
 pub fn spring_dashpot(law: &ContactLaw, g: &ContactGeometry, spring: &mut Vec3, dt: f64) -> ContactForce {
+    spring_dashpot_damped(law, g, law.normal_damping(g.reduced_mass), spring, dt)
+}
+
+/// [`spring_dashpot`] with η_n = `law.normal_damping(g.reduced_mass)` given,
+/// for loops that reuse it over pairs of the same masses.
+#[inline]
+pub fn spring_dashpot_damped(
+    law: &ContactLaw,
+    g: &ContactGeometry,
+    eta_n: f64,
+    spring: &mut Vec3,
+    dt: f64,
+) -> ContactForce {
     let n = g.normal;
     let v_n = g.relative_velocity.dot(&n);
-    let eta_n = law.normal_damping(g.reduced_mass);
     let normal = -(law.kn * g.overlap + eta_n * v_n) * n;
 
     let v_t = g.relative_velocity - v_n * n;
