@@ -30,6 +30,9 @@ pub enum What {
     /// The coupled injection benchmark at 1×, 4× and 16× the crystals:
     /// wall seconds per simulated second and the fluid's share.
     Coupled(super::bench_coupled::CoupledArgs),
+    /// The DEM scenes by mush and, when `lmp` is on PATH, by LAMMPS on the
+    /// identical scene, back to back: the table of docs/performance.md.
+    Peers(super::bench_peers::PeersArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -52,6 +55,9 @@ pub struct DemArgs {
     /// phase need not run the settle.
     #[arg(long)]
     pub settled: Option<PathBuf>,
+    /// Print the figures as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 pub fn main(args: Args) -> CliResult {
@@ -61,61 +67,119 @@ pub fn main(args: Args) -> CliResult {
         What::Fluid(a) => super::bench_fluid::fluid(a),
         What::Melt(a) => super::bench_melt::melt(a),
         What::Coupled(a) => super::bench_coupled::coupled(a),
+        What::Peers(a) => super::bench_peers::peers(a),
     }
 }
 
+/// One DEM benchmark run: a settle phase, then the timed phase.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DemFigures {
+    pub scene: String,
+    pub threads: usize,
+    pub particles: usize,
+    /// Wall seconds of the settle phase (`None` when it was read back).
+    pub settle_wall_s: Option<f64>,
+    pub timed_steps: u64,
+    pub timed_wall_s: f64,
+    /// Particles × timed steps / timed wall seconds.
+    pub particle_steps_per_s: f64,
+    pub final_state_hash: String,
+    /// The process's peak resident set so far (VmHWM), bytes.
+    pub peak_rss_bytes: Option<u64>,
+}
+
+/// The process's peak resident set (VmHWM) in bytes, where /proc tells it.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Run `path` on `threads` workers: `settle` steps (or the state after them
+/// read from `settled`), then `timed` steps on the clock.
+pub fn run_dem(
+    path: &std::path::Path,
+    threads: usize,
+    settle: u64,
+    timed: u64,
+    settled: Option<&std::path::Path>,
+) -> Result<DemFigures, String> {
+    let scene = Scene::from_file(path, &[format!("numerics.threads={threads}")]).map_err(|e| e.to_string())?;
+    let name = path.file_name().unwrap_or_default().to_string_lossy().to_string();
+    let cached = settled.map(|dir| {
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+        dir.join(format!("{stem}.settled-{settle}.state"))
+    });
+    let mut sim = match cached.as_ref().filter(|c| c.exists()) {
+        Some(c) => {
+            let bytes = std::fs::read(c).map_err(|e| format!("{}: {e}", c.display()))?;
+            let state = mush_engine::State::from_bytes(&bytes)
+                .filter(|s| s.step == settle)
+                .ok_or_else(|| format!("{}: not a mush state after {settle} steps", c.display()))?;
+            Simulation::from_state(&scene, state).map_err(|e| e.to_string())?
+        }
+        None => Simulation::new(&scene).map_err(|e| e.to_string())?,
+    };
+    let particles = sim.state().len();
+    let mut settle_wall_s = None;
+    if sim.state().step < settle {
+        let start = Instant::now();
+        while sim.state().step < settle {
+            sim.step();
+        }
+        settle_wall_s = Some(start.elapsed().as_secs_f64());
+        if let Some(c) = &cached {
+            if let Some(dir) = c.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            }
+            super::run::write_atomically(c, &sim.state().to_bytes())?;
+        }
+    }
+    let start = Instant::now();
+    for _ in 0..timed {
+        sim.step();
+    }
+    let timed_wall_s = start.elapsed().as_secs_f64();
+    Ok(DemFigures {
+        scene: name,
+        threads,
+        particles,
+        settle_wall_s,
+        timed_steps: timed,
+        timed_wall_s,
+        particle_steps_per_s: timed as f64 * particles as f64 / timed_wall_s,
+        final_state_hash: sim.state().hash().to_hex().to_string(),
+        peak_rss_bytes: peak_rss_bytes(),
+    })
+}
+
 fn dem(args: DemArgs) -> CliResult {
-    println!(
-        "{:<28} {:>7} {:>8} {:>10} {:>16} {:>16}  final state hash",
-        "scene", "threads", "N", "phase", "wall s", "particle-steps/s"
-    );
+    if !args.json {
+        println!(
+            "{:<24} {:>7} {:>8} {:>10} {:>10} {:>16} {:>9}  final state hash",
+            "scene", "threads", "N", "settle s", "timed s", "particle-steps/s", "peak RSS"
+        );
+    }
+    let mut all = Vec::new();
     for path in &args.scenes {
         for &threads in &args.threads {
-            let scene = Scene::from_file(path, &[format!("numerics.threads={threads}")]).map_err(|e| e.to_string())?;
-            let name = path.file_name().unwrap_or_default().to_string_lossy().to_string();
-            let cached = args.settled.as_ref().map(|dir| {
-                let stem = path.file_stem().unwrap_or_default().to_string_lossy();
-                dir.join(format!("{stem}.settled-{}.state", args.settle))
-            });
-            let mut sim = match cached.as_ref().filter(|c| c.exists()) {
-                Some(c) => {
-                    let bytes = std::fs::read(c).map_err(|e| format!("{}: {e}", c.display()))?;
-                    let state = mush_engine::State::from_bytes(&bytes)
-                        .ok_or_else(|| format!("{}: not a mush state file", c.display()))?;
-                    Simulation::from_state(&scene, state).map_err(|e| e.to_string())?
-                }
-                None => Simulation::new(&scene).map_err(|e| e.to_string())?,
-            };
-            let n = sim.state().len();
-            for (phase, steps) in [("settle", args.settle), ("timed", args.timed)] {
-                let steps = if phase == "settle" { steps - sim.state().step.min(steps) } else { steps };
-                let start = Instant::now();
-                for _ in 0..steps {
-                    sim.step();
-                }
-                let wall = start.elapsed().as_secs_f64();
-                if phase == "settle" {
-                    if let Some(c) = cached.as_ref().filter(|c| !c.exists()) {
-                        if let Some(dir) = c.parent() {
-                            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-                        }
-                        super::run::write_atomically(c, &sim.state().to_bytes())?;
-                    }
-                }
-                if steps == 0 {
-                    continue;
-                }
-                let hash = if phase == "timed" {
-                    sim.state().hash().to_hex().to_string()
-                } else {
-                    String::new()
-                };
+            let f = run_dem(path, threads, args.settle, args.timed, args.settled.as_deref())?;
+            if !args.json {
+                let settle = f.settle_wall_s.map_or_else(|| "read".to_string(), |s| format!("{s:.3}"));
+                let rss = f
+                    .peak_rss_bytes
+                    .map_or_else(|| "?".to_string(), |b| format!("{:.1} MB", b as f64 / 1e6));
                 println!(
-                    "{name:<28} {threads:>7} {n:>8} {phase:>10} {wall:>16.3} {:>16.4e}  {hash}",
-                    steps as f64 * n as f64 / wall
+                    "{:<24} {:>7} {:>8} {:>10} {:>10.3} {:>16.4e} {:>9}  {}",
+                    f.scene, f.threads, f.particles, settle, f.timed_wall_s, f.particle_steps_per_s, rss, f.final_state_hash
                 );
             }
+            all.push(f);
         }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&all).map_err(|e| e.to_string())?);
     }
     Ok(())
 }

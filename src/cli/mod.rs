@@ -5,6 +5,7 @@ pub mod bench;
 pub mod bench_coupled;
 pub mod bench_fluid;
 pub mod bench_melt;
+pub mod bench_peers;
 pub mod bench_record;
 pub mod cases;
 pub mod check;
