@@ -78,6 +78,10 @@ const COMMANDS: &[(&str, How)] = &[
     ("mush theory montecarlo --n 1000000 --seed 1 --json", AsWritten),
     // The benchmarks take minutes by design: the same subcommands on tiny sizes.
     ("mush bench dem", Instead(&["bench dem --settle 5 --timed 5 --threads 1"])),
+    (
+        "mush bench peers",
+        Instead(&["bench peers --scenes cases/bench_dem_10k.toml --settle 5 --timed 5 --threads 1 --lmp no-such-lmp"]),
+    ),
     ("mush bench record", Instead(&["bench record --steps 5 --threads 1"])),
     (
         "mush bench melt",

@@ -282,7 +282,7 @@ impl Simulation {
                 .par_chunks(CHUNK)
                 .map(|chunk| {
                     chunk.iter().fold((f64::INFINITY, 0usize), |(gap, n), pf| {
-                        (gap.min(pf.gap), n + pf.active as usize)
+                        (gap.min(pf.gap), n + pf.active() as usize)
                     })
                 })
                 .reduce(|| (f64::INFINITY, 0), |a, b| (a.0.min(b.0), a.1 + b.1))

@@ -29,9 +29,16 @@ pub(crate) struct PairForce {
     pub torque_on_j: Vec3,
     /// Surface gap h = |x_j − x_i| − R_i − R_j (negative: overlap), m.
     pub gap: f64,
-    /// False when no force acts: the pair is skipped in the gather, so
-    /// candidates that do not touch leave no trace in the sums.
-    pub active: bool,
+}
+
+impl PairForce {
+    /// False when no force acts (the gap is not negative): the pair is
+    /// skipped in the gather, so candidates that do not touch leave no
+    /// trace in the sums.
+    #[inline]
+    pub fn active(&self) -> bool {
+        !(self.gap >= 0.0)
+    }
 }
 
 impl Simulation {
@@ -347,7 +354,6 @@ fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHisto
                     // j feels −F_t at −R_j n: (−R_j n) × (−F_t) = R_j n × F_t.
                     torque_on_j: lever_j.cross(&f.tangential),
                     gap,
-                    active: true,
                 };
             }
         });
@@ -390,13 +396,13 @@ fn particle_contacts(
     let (lower, row) = neighbors.split_incident(own.k);
     for &index in lower {
         let pf = &pairs[index as usize];
-        if pf.active {
+        if pf.active() {
             fk -= pf.force_on_i;
             tk += pf.torque_on_j;
         }
     }
     for pf in &pairs[row] {
-        if pf.active {
+        if pf.active() {
             fk += pf.force_on_i;
             tk += pf.torque_on_i;
         }

@@ -77,7 +77,7 @@ pub struct DemFigures {
     pub scene: String,
     pub threads: usize,
     pub particles: usize,
-    /// Wall seconds of the settle phase (`None` when it was read back).
+    /// Wall seconds of the settle phase (`None` when none ran: read back, or 0 steps).
     pub settle_wall_s: Option<f64>,
     pub timed_steps: u64,
     pub timed_wall_s: f64,
@@ -166,13 +166,20 @@ fn dem(args: DemArgs) -> CliResult {
         for &threads in &args.threads {
             let f = run_dem(path, threads, args.settle, args.timed, args.settled.as_deref())?;
             if !args.json {
-                let settle = f.settle_wall_s.map_or_else(|| "read".to_string(), |s| format!("{s:.3}"));
+                let settle = f.settle_wall_s.map_or_else(|| "–".to_string(), |s| format!("{s:.3}"));
                 let rss = f
                     .peak_rss_bytes
                     .map_or_else(|| "?".to_string(), |b| format!("{:.1} MB", b as f64 / 1e6));
                 println!(
                     "{:<24} {:>7} {:>8} {:>10} {:>10.3} {:>16.4e} {:>9}  {}",
-                    f.scene, f.threads, f.particles, settle, f.timed_wall_s, f.particle_steps_per_s, rss, f.final_state_hash
+                    f.scene,
+                    f.threads,
+                    f.particles,
+                    settle,
+                    f.timed_wall_s,
+                    f.particle_steps_per_s,
+                    rss,
+                    f.final_state_hash
                 );
             }
             all.push(f);

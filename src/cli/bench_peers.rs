@@ -74,7 +74,10 @@ pub struct SceneFigures {
 }
 
 pub fn peers(args: PeersArgs) -> CliResult {
-    let lammps_here = Command::new(&args.lmp).arg("-h").output().is_ok_and(|o| o.status.success());
+    let lammps_here = Command::new(&args.lmp)
+        .arg("-h")
+        .output()
+        .is_ok_and(|o| o.status.success());
     let mut all = Vec::new();
     for path in &args.scenes {
         let mut mush = Vec::new();
@@ -154,7 +157,17 @@ fn write_lammps_data(path: &Path, out: &Path) -> Result<PathBuf, String> {
     text.push_str("\nVelocities\n\n");
     for k in 0..p.len() {
         let (v, w) = (p.velocity[k], p.angular_velocity[k]);
-        let _ = writeln!(text, "{} {:?} {:?} {:?} {:?} {:?} {:?}", k + 1, v.x, v.y, v.z, w.x, w.y, w.z);
+        let _ = writeln!(
+            text,
+            "{} {:?} {:?} {:?} {:?} {:?} {:?}",
+            k + 1,
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z
+        );
     }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let stem = path.file_stem().unwrap_or_default().to_string_lossy();
@@ -182,8 +195,25 @@ fn run_lammps(args: &PeersArgs, scene_path: &Path, data: &Path, ranks: usize) ->
         .arg("-var")
         .arg("data")
         .arg(data)
-        .args(["-var", "lx", &length(0), "-var", "ly", &length(1), "-var", "lz", &length(2)])
-        .args(["-var", "settle", &args.settle.to_string(), "-var", "timed", &args.timed.to_string()])
+        .args([
+            "-var",
+            "lx",
+            &length(0),
+            "-var",
+            "ly",
+            &length(1),
+            "-var",
+            "lz",
+            &length(2),
+        ])
+        .args([
+            "-var",
+            "settle",
+            &args.settle.to_string(),
+            "-var",
+            "timed",
+            &args.timed.to_string(),
+        ])
         .arg("-log")
         .arg(&log)
         .args(["-screen", "none"]);
@@ -200,7 +230,10 @@ fn run_lammps(args: &PeersArgs, scene_path: &Path, data: &Path, ranks: usize) ->
         .ok_or_else(|| format!("{}: no \"Loop time of\" line", log.display()))?;
     let n = std::fs::read_to_string(data)
         .ok()
-        .and_then(|d| d.lines().find_map(|l| l.strip_suffix(" atoms")?.trim().parse::<f64>().ok()))
+        .and_then(|d| {
+            d.lines()
+                .find_map(|l| l.strip_suffix(" atoms")?.trim().parse::<f64>().ok())
+        })
         .ok_or_else(|| format!("{}: no atom count", data.display()))?;
     Ok(LammpsFigures {
         ranks,
@@ -245,15 +278,16 @@ fn markdown_table(all: &[SceneFigures], args: &PeersArgs) -> String {
             (Some(a), Some(b)) if v.len() > 1 => format!("{:.2}×", b / a),
             _ => "–".to_string(),
         };
-        let rss = s
-            .mush
-            .iter()
-            .filter_map(|f| f.peak_rss_bytes)
-            .max()
-            .map_or_else(
-                || "–".to_string(),
-                |b| format!("{:.1} MB ({:.0} B)", b as f64 / 1e6, b as f64 / s.particles.max(1) as f64),
-            );
+        let rss = s.mush.iter().filter_map(|f| f.peak_rss_bytes).max().map_or_else(
+            || "–".to_string(),
+            |b| {
+                format!(
+                    "{:.1} MB ({:.0} B)",
+                    b as f64 / 1e6,
+                    b as f64 / s.particles.max(1) as f64
+                )
+            },
+        );
         let _ = writeln!(
             t,
             " {} | {} | {rss} |",
