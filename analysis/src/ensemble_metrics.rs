@@ -307,15 +307,10 @@ fn difference_series(chart: &mut XyChart, name: &str, at: &[(f64, &MetricStats)]
         .push(bars(&format!("{name}: ± scatter"), &scatter, color, 1.2, true));
 }
 
-fn moved_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
-    let levels: Vec<&MetricStats> = metrics
-        .iter()
-        .filter(|s| s.displacement.is_some() && s.difference.difference.n > 0)
-        .collect();
-    if levels.is_empty() {
-        return None;
-    }
-    let y = span(levels.iter().flat_map(|s| {
+/// The delay axis' range: every member's difference and each mean ± the
+/// larger of 2 se and the scatter.
+fn delay_span(stats: &[&MetricStats]) -> (f64, f64) {
+    span(stats.iter().flat_map(|s| {
         let d = &s.difference;
         let m = d.difference.mean.unwrap_or(0.0);
         let h = (2.0 * d.difference.se.unwrap_or(0.0)).max(d.scatter.unwrap_or(0.0));
@@ -324,7 +319,18 @@ fn moved_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
             .filter_map(|v| Some(v[1]? - v[0]?))
             .chain([m - h, m + h])
             .collect::<Vec<_>>()
-    }));
+    }))
+}
+
+fn moved_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
+    let levels: Vec<&MetricStats> = metrics
+        .iter()
+        .filter(|s| s.displacement.is_some() && s.difference.difference.n > 0)
+        .collect();
+    if levels.is_empty() {
+        return None;
+    }
+    let y = delay_span(&levels);
     let longest = levels.iter().filter_map(|s| s.displacement).fold(0.0, f64::max);
     let mut chart = XyChart::new(
         title,
@@ -363,16 +369,7 @@ fn event_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
     if events.is_empty() {
         return None;
     }
-    let y = span(events.iter().flat_map(|s| {
-        let d = &s.difference;
-        let m = d.difference.mean.unwrap_or(0.0);
-        let h = (2.0 * d.difference.se.unwrap_or(0.0)).max(d.scatter.unwrap_or(0.0));
-        s.values
-            .iter()
-            .filter_map(|v| Some(v[1]? - v[0]?))
-            .chain([m - h, m + h])
-            .collect::<Vec<_>>()
-    }));
+    let y = delay_span(&events);
     let mut chart = XyChart::new(
         title,
         Axis::linear("event", 0.5, events.len() as f64 + 0.5),
