@@ -88,3 +88,47 @@ fn the_prepared_bed_is_the_same_state_every_time_and_runs_start_from_it() {
     let restored = Simulation::from_state(&scene, State::from_bytes(&a.to_bytes()).unwrap()).unwrap();
     assert_eq!(restored.state().hash(), a.hash());
 }
+
+/// A sphere placed at rest in mid-air has almost no kinetic energy during its
+/// first steps of free fall; a loose energy threshold must not pass it as a
+/// settled bed before gravity is carried by a contact.
+#[test]
+fn a_sphere_still_falling_is_not_a_settled_bed_however_loose_the_energy_threshold() {
+    let text = r#"
+name = "falling"
+gravity = [0.0, -9.81, 0.0]
+[domain]
+dimension = 3
+lo = [0.0, 0.0, 0.0]
+hi = [0.004, 0.008, 0.004]
+[[species]]
+name = "grain"
+density = 2500.0
+diameter = 1e-3
+[[initial.region]]
+kind = "lattice"
+species = "grain"
+lattice = "cubic"
+spacing = 1e-3
+first = [0.002, 0.006, 0.002]
+counts = [1, 1, 1]
+[initial.prepare]
+kinetic_energy_below = 1.0
+max_steps = 400000
+damping_rate = 50.0
+[contact]
+kn = 1000.0
+en = 0.5
+friction = 0.3
+"#;
+    let scene = Scene::from_toml_str(text, "falling", &[]).unwrap();
+    let (bed, report) = Simulation::prepare_bed(&scene).unwrap();
+    let report = report.unwrap();
+    let p = &bed.particles;
+    let gap_over_d = (p.position[0].y - p.radius[0]) / (2.0 * p.radius[0]);
+    assert!(
+        gap_over_d.abs() < 0.01,
+        "the sphere was reported settled {gap_over_d:.3} d above the floor after {} steps",
+        report.steps
+    );
+}

@@ -5,6 +5,12 @@
 //! the scene's own (derived) one, for `SPAN` of simulated time each
 //! (`coupled_stability_full`: for each scene's whole duration).
 //!
+//! `coupled_stability_stiff` repeats the inlet scenes where the shipped
+//! contacts cannot hold a crystal against the melt's drag (c·U/(k_n·0.01 d)
+//! above `HOLD_RATIO`) with contacts that can: k_n = c·U/(HOLD_RATIO·0.01 d),
+//! the bed prepared at that k_n, for `STIFF_SPAN`; there the overlap must
+//! stay below 1 % of d, with no allowance.
+//!
 //! Checked for each run:
 //! * the state stays finite and no fluid solve fails;
 //! * the kinetic energy never exceeds the scale Σ (m − ρ_f V) g d — every
@@ -19,14 +25,26 @@
 //!   gives the ratio c·U/(k_n·0.01 d)), and the check is that the coupling
 //!   adds no force beyond the melt's.
 
+use rayon::prelude::*;
+
 use super::{scene, Check};
 use crate::forces::buoyancy::sphere_volume;
 use crate::held_drag::held_drag;
-use crate::{Scene, Simulation};
+use crate::{Scene, Simulation, State};
 
 pub const VISCOSITIES: [f64; 4] = [0.2, 10.0, 1e3, 1e4];
 /// Simulated time per run (s): ten fluid steps at the default fluid dt.
 pub const SPAN: f64 = 0.02;
+/// The stiff contacts carry a held crystal's drag c·U at this fraction of
+/// the 1 % overlap, so that a few layers' drag on one contact stays within it.
+pub const HOLD_RATIO: f64 = 0.25;
+/// Simulated time per stiff run (s). A film at h_min creeps shut under a
+/// held load in c_lub(h_min)/k_n = 6πη R²/(h_min k_n), 2.6 ms for run2's
+/// crystals at every η here (k_n grows with η as c·U does): the span is
+/// about four such times, so the overlaps reach their loaded values.
+pub const STIFF_SPAN: f64 = 0.01;
+const KERNELS: [&str; 2] = ["cell", "smooth"];
+const SCHEDULES: [Option<u64>; 3] = [Some(1), Some(67), None];
 
 const CASES: [(&str, &str); 3] = [
     ("run1_smoke", include_str!("../../../cases/run1_smoke.toml")),
@@ -80,67 +98,135 @@ pub fn run_one(scene: &Scene, bed: &crate::State, span: Option<f64>) -> Result<O
 
 /// Every case for `SPAN`.
 pub fn run() -> Result<Vec<Check>, String> {
-    checks_over(Some(SPAN))
+    checks_over(Some(SPAN), false)
 }
 
 /// Every case for its scene's whole duration.
 pub fn run_full() -> Result<Vec<Check>, String> {
-    checks_over(None)
+    checks_over(None, false)
 }
 
-fn checks_over(span: Option<f64>) -> Result<Vec<Check>, String> {
-    let mut checks = Vec::new();
+/// The inlet scenes with contacts that hold the bed, for `STIFF_SPAN`.
+pub fn run_stiff() -> Result<Vec<Check>, String> {
+    checks_over(Some(STIFF_SPAN), true)
+}
+
+/// One run of the matrix: the scene's overrides and where it is reported.
+struct Case {
+    scene: Scene,
+    bed: usize,
+    at: String,
+    /// c·U/(k_n·0.01 d) at the run's k_n.
+    ratio: f64,
+}
+
+/// The contact stiffness a stiff run uses at viscosity `eta`, if the
+/// shipped one cannot hold the bed there.
+fn holding_stiffness(text: &str, origin: &str, eta: f64) -> Result<Option<f64>, String> {
+    let s = scene(text, origin, &[format!("fluid.viscosity={eta:e}")])?;
+    Ok(held_drag(&s).and_then(|h| {
+        let kn = h.stiffness_for_one_percent / HOLD_RATIO;
+        (kn > s.contact.kn).then_some(kn)
+    }))
+}
+
+/// The overrides that prepare a bed at contact stiffness `kn`: the settling
+/// takes as many more steps as dt ∝ 1/√k_n shrinks.
+fn stiff_bed_overrides(base: &Scene, kn: f64) -> Vec<String> {
+    let mut o = vec![format!("contact.kn={kn:e}")];
+    if let Some(p) = &base.initial.prepare {
+        let more = (kn / base.contact.kn).sqrt();
+        o.push(format!("initial.prepare.max_steps={}", (p.max_steps as f64 * more).ceil() as u64));
+    }
+    o
+}
+
+fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
+    let mut beds: Vec<State> = Vec::new();
+    let mut cases = Vec::new();
     for (name, text) in CASES {
         let origin = format!("cases/{name}.toml");
         let base = scene(text, &origin, &[])?;
-        let (bed, _) = Simulation::prepare_bed(&base).map_err(|e| e.to_string())?;
-        for kernel in ["cell", "smooth"] {
-            for eta in VISCOSITIES {
-                for every in [Some(1), Some(67), None] {
-                    let mut o = vec![
-                        format!("fluid.viscosity={eta:e}"),
-                        format!("fluid.grid.kernel=\"{kernel}\""),
-                    ];
+        let shipped_bed = if stiff {
+            None
+        } else {
+            beds.push(Simulation::prepare_bed(&base).map_err(|e| e.to_string())?.0);
+            Some(beds.len() - 1)
+        };
+        for eta in VISCOSITIES {
+            let (contact, bed) = match (stiff, shipped_bed) {
+                (false, Some(bed)) => (Vec::new(), bed),
+                _ => {
+                    let Some(kn) = holding_stiffness(text, &origin, eta)? else {
+                        continue;
+                    };
+                    let o = stiff_bed_overrides(&base, kn);
+                    let s = scene(text, &origin, &o)?;
+                    beds.push(Simulation::prepare_bed(&s).map_err(|e| e.to_string())?.0);
+                    (o[..1].to_vec(), beds.len() - 1)
+                }
+            };
+            for kernel in KERNELS {
+                for every in SCHEDULES {
+                    let mut o = contact.clone();
+                    o.push(format!("fluid.viscosity={eta:e}"));
+                    o.push(format!("fluid.grid.kernel=\"{kernel}\""));
                     if let Some(k) = every {
                         o.push(format!("fluid.grid.every={k}"));
                     }
                     let s = scene(text, &origin, &o)?;
                     let schedule = every.map_or("derived".to_string(), |k| k.to_string());
-                    let at = format!("{name}, {kernel}, η = {eta:e} Pa s, fluid every {schedule}");
-                    let outcome = match run_one(&s, &bed, span) {
-                        Ok(o) => o,
-                        Err(e) => {
-                            // A schedule beyond the derived limit is refused before the run.
-                            checks.push(Check::fact(format!("{at}: refused before the run"), true, e));
-                            continue;
-                        }
-                    };
-                    let steps = format!("fluid step every {} DEM steps", outcome.fluid_every);
-                    checks.push(Check::fact(
-                        format!("{at}: finite, every fluid solve converged"),
-                        outcome.finite && outcome.failure.is_none(),
-                        outcome.failure.unwrap_or(steps),
-                    ));
-                    checks.push(Check::absolute(
-                        format!("{at}: max kinetic energy / Σ(m − m_f) g d"),
-                        outcome.max_kinetic_over_scale,
-                        0.0,
-                        1.0,
-                        "bounded",
-                    ));
-                    // 1 % of d, or the overlap at which the contacts carry the
-                    // melt's drag on a held crystal when that is larger.
+                    let kn = if stiff { format!(", k_n = {:.3e} N/m", s.contact.kn) } else { String::new() };
                     let ratio = held_drag(&s).map_or(0.0, |h| h.overlap_over_d / 0.01);
-                    checks.push(Check::absolute(
-                        format!("{at}: max overlap/d"),
-                        outcome.max_overlap_over_d,
-                        0.0,
-                        0.01 * ratio.max(1.0),
-                        &format!("c·U/(k_n·0.01 d) = {ratio:.3}"),
-                    ));
+                    cases.push(Case {
+                        at: format!("{name}, {kernel}, η = {eta:e} Pa s{kn}, fluid every {schedule}"),
+                        scene: s,
+                        bed,
+                        ratio,
+                    });
                 }
             }
         }
+    }
+    // The runs are independent: each on its own worker, reported in order.
+    let outcomes: Vec<_> = cases
+        .par_iter()
+        .map(|c| run_one(&c.scene, &beds[c.bed], span))
+        .collect();
+    let mut checks = Vec::new();
+    for (case, outcome) in cases.iter().zip(outcomes) {
+        let at = &case.at;
+        let outcome = match outcome {
+            Ok(o) => o,
+            Err(e) => {
+                // A schedule beyond the derived limit is refused before the run.
+                checks.push(Check::fact(format!("{at}: refused before the run"), true, e));
+                continue;
+            }
+        };
+        let steps = format!("fluid step every {} DEM steps", outcome.fluid_every);
+        checks.push(Check::fact(
+            format!("{at}: finite, every fluid solve converged"),
+            outcome.finite && outcome.failure.is_none(),
+            outcome.failure.unwrap_or(steps),
+        ));
+        checks.push(Check::absolute(
+            format!("{at}: max kinetic energy / Σ(m − m_f) g d"),
+            outcome.max_kinetic_over_scale,
+            0.0,
+            1.0,
+            "bounded",
+        ));
+        // 1 % of d, or the overlap at which the contacts carry the melt's
+        // drag on a held crystal when that is larger (soft contacts only:
+        // the stiff runs have ratio HOLD_RATIO).
+        checks.push(Check::absolute(
+            format!("{at}: max overlap/d"),
+            outcome.max_overlap_over_d,
+            0.0,
+            0.01 * case.ratio.max(1.0),
+            &format!("c·U/(k_n·0.01 d) = {:.3}", case.ratio),
+        ));
     }
     Ok(checks)
 }

@@ -142,6 +142,7 @@ const REGISTRY: &[Validation] = {
         V::new("fluidisation", "a crystal bed on an inlet floor: fixed-bed pressure drop of the drag law below U_mf, at rest at 0.8 U_mf, lifting at 1.2 U_mf with the drop carrying its weight", fluidisation::run),
         V::new("coupled_stability", "the coupled step (grid + drag + films + contacts) on run1_smoke, run2_smoke and demo at η = 0.2…1e4 Pa s, both kernels, a fluid step every 1, 67 and the derived number of DEM steps: finite, bounded energy, overlaps < 1 % of d", coupled_stability::run),
         V::long("coupled_stability_full", "coupled_stability for each scene's whole duration (run1_smoke 0.05 s, run2_smoke 0.1 s, demo 1 s)", coupled_stability::run_full),
+        V::long("coupled_stability_stiff", "coupled_stability on run2_smoke and demo where the shipped contacts cannot hold a crystal against the inlet's drag (η ≥ 10 Pa s), with k_n = 4 c·U/(0.01 d) and the bed prepared at it, for 0.01 s: overlaps < 1 % of d", coupled_stability::run_stiff),
         V::new("extremes", "η ∈ {10, 1e3, 1e4} Pa s, d ∈ {1e-4, 5e-3} m, a bed at Φ/Φmax = 0.99999: stable implicit, explicit refused", extremes::run),
     ]
 };
