@@ -39,9 +39,10 @@ pub const SPAN: f64 = 0.02;
 /// the 1 % overlap, so that a few layers' drag on one contact stays within it.
 pub const HOLD_RATIO: f64 = 0.25;
 /// Simulated time per stiff run (s). A film at h_min creeps shut under a
-/// held load in c_lub(h_min)/k_n = 6πη R²/(h_min k_n), 2.6 ms for run2's
-/// crystals at every η here (k_n grows with η as c·U does): the span is
-/// about four such times, so the overlaps reach their loaded values.
+/// held load in c_lub(h_min)/k_n = 6πη R*²/(h_min k_n), R* the reduced
+/// radius: 0.66 ms between two of run2's crystals and 2.6 ms against the
+/// floor at every η here (k_n grows with η as c·U does). The span is four to
+/// fifteen such times, so the overlaps reach their loaded values.
 pub const STIFF_SPAN: f64 = 0.01;
 const KERNELS: [&str; 2] = ["cell", "smooth"];
 const SCHEDULES: [Option<u64>; 3] = [Some(1), Some(67), None];
