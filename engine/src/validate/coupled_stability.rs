@@ -25,8 +25,6 @@
 //!   gives the ratio c·U/(k_n·0.01 d)), and the check is that the coupling
 //!   adds no force beyond the melt's.
 
-use rayon::prelude::*;
-
 use super::{scene, Check};
 use crate::forces::buoyancy::sphere_volume;
 use crate::held_drag::held_drag;
@@ -170,6 +168,9 @@ fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
             for kernel in KERNELS {
                 for every in SCHEDULES {
                     let mut o = contact.clone();
+                    // One thread a run: the runs share the cores (the result
+                    // does not depend on the thread count).
+                    o.push("numerics.threads=1".to_string());
                     o.push(format!("fluid.viscosity={eta:e}"));
                     o.push(format!("fluid.grid.kernel=\"{kernel}\""));
                     if let Some(k) = every {
@@ -189,11 +190,7 @@ fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
             }
         }
     }
-    // The runs are independent: each on its own worker, reported in order.
-    let outcomes: Vec<_> = cases
-        .par_iter()
-        .map(|c| run_one(&c.scene, &beds[c.bed], span))
-        .collect();
+    let outcomes = each_on_its_own_core(&cases, |c| run_one(&c.scene, &beds[c.bed], span));
     let mut checks = Vec::new();
     for (case, outcome) in cases.iter().zip(outcomes) {
         let at = &case.at;
@@ -230,4 +227,28 @@ fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
         ));
     }
     Ok(checks)
+}
+
+/// `run` over every item, as many at a time as there are cores, the results
+/// in the items' order.
+fn each_on_its_own_core<T: Sync, R: Send>(items: &[T], run: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let workers = crate::simulation::available_cores().min(items.len()).max(1);
+    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(item) = items.get(k) else { break mine };
+                        mine.push((k, run(item)));
+                    }
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("a validation run panicked")).collect()
+    });
+    done.sort_by_key(|(k, _)| *k);
+    done.into_iter().map(|(_, r)| r).collect()
 }
