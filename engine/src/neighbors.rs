@@ -223,10 +223,6 @@ impl NeighborList {
         self.rebuilds += 1;
     }
 
-    pub fn incident_pairs(&self, k: usize) -> &[u32] {
-        &self.incident[self.start[k] as usize..self.start[k + 1] as usize]
-    }
-
     /// k's incident pairs split as its list orders them: those (i < k, k)
     /// by increasing i, then the index range of those (k, j > k).
     #[inline]

@@ -121,9 +121,9 @@ pub(crate) fn pairwise(
             film.resistance.tangential = soften(film.resistance.tangential, z, inv_mt);
         }
     });
+    work.compact(p, neighbors);
     work.forces(
         p,
-        neighbors,
         prediction.velocity,
         prediction.angular_velocity,
         force_out,
@@ -147,6 +147,8 @@ pub(crate) struct CgWork {
     /// Inverses of each particle's 3×3 diagonal blocks (translation, rotation).
     block_v: Vec<Mat3>,
     block_w: Vec<Mat3>,
+    /// Per block of particles: a dot product's partial sum.
+    blocks: Vec<f64>,
 }
 
 /// Σ_k a_v·b_v + a_w·b_w, in fixed blocks of particles folded in block order.
@@ -182,7 +184,6 @@ fn axpy(alpha: f64, x_v: &[Vec3], x_w: &[Vec3], y_v: &mut [Vec3], y_w: &mut [Vec
 fn apply(
     params: &Params,
     p: &ParticleState,
-    neighbors: &NeighborList,
     work: &mut FilmWork,
     m_eff: &[f64],
     x_v: &[Vec3],
@@ -190,7 +191,7 @@ fn apply(
     out_v: &mut [Vec3],
     out_w: &mut [Vec3],
 ) {
-    work.forces(p, neighbors, x_v, x_w, out_v, out_w);
+    work.forces(p, x_v, x_w, out_v, out_w);
     let dt = params.dt;
     out_v
         .par_iter_mut()
@@ -208,6 +209,89 @@ fn apply(
             *fv = av;
             *tw = aw;
         });
+}
+
+/// a = A p as [`apply`] finds it, with p·a summed like [`dot`] in the same
+/// pass (one task per block of the dot product).
+fn apply_dot(params: &Params, p: &ParticleState, work: &mut FilmWork, m_eff: &[f64], cg: &mut CgWork) -> f64 {
+    work.pair_forces(&cg.p_v, &cg.p_w);
+    let work = &*work;
+    let dt = params.dt;
+    let CgWork {
+        p_v, p_w, a_v, a_w, blocks, ..
+    } = cg;
+    let (p_v, p_w) = (&*p_v, &*p_w);
+    blocks.resize(p_v.len().div_ceil(DOT_BLOCK), 0.0);
+    a_v.par_chunks_mut(DOT_BLOCK)
+        .zip(a_w.par_chunks_mut(DOT_BLOCK))
+        .zip(blocks.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, ((a_v, a_w), sum))| {
+            let first = c * DOT_BLOCK;
+            let mut s = 0.0;
+            for (m, (fv, tw)) in a_v.iter_mut().zip(a_w.iter_mut()).enumerate() {
+                let k = first + m;
+                let (film_f, film_t) = work.gather(p, k, p_v, p_w);
+                let mut av = m_eff[k] / dt * p_v[k] - film_f;
+                let inv_i = params.inv_inertia[k];
+                let mut aw = if inv_i > 0.0 {
+                    p_w[k] / (inv_i * dt) - film_t
+                } else {
+                    p_w[k]
+                };
+                planar(params, &mut av, &mut aw);
+                *fv = av;
+                *tw = aw;
+                s += p_v[k].dot(&av) + p_w[k].dot(&aw);
+            }
+            *sum = s;
+        });
+    blocks.iter().fold(0.0, |s, b| s + b)
+}
+
+/// x += α p, r −= α a, z = D⁻¹ r, returning r·z summed like [`dot`].
+fn update(params: &Params, alpha: f64, cg: &mut CgWork) -> f64 {
+    let CgWork {
+        x_v,
+        x_w,
+        r_v,
+        r_w,
+        z_v,
+        z_w,
+        p_v,
+        p_w,
+        a_v,
+        a_w,
+        block_v,
+        block_w,
+        blocks,
+    } = cg;
+    let neg = -alpha;
+    x_v.par_chunks_mut(DOT_BLOCK)
+        .zip(x_w.par_chunks_mut(DOT_BLOCK))
+        .zip(r_v.par_chunks_mut(DOT_BLOCK).zip(r_w.par_chunks_mut(DOT_BLOCK)))
+        .zip(z_v.par_chunks_mut(DOT_BLOCK).zip(z_w.par_chunks_mut(DOT_BLOCK)))
+        .zip(blocks.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, ((((x_v, x_w), (r_v, r_w)), (z_v, z_w)), sum))| {
+            let first = c * DOT_BLOCK;
+            let mut s = 0.0;
+            for m in 0..x_v.len() {
+                let k = first + m;
+                x_v[m] += alpha * p_v[k];
+                x_w[m] += alpha * p_w[k];
+                r_v[m] += neg * a_v[k];
+                r_w[m] += neg * a_w[k];
+                let mut v = block_v[k] * r_v[m];
+                let mut w = block_w[k] * r_w[m];
+                planar(params, &mut v, &mut w);
+                z_v[m] = v;
+                z_w[m] = w;
+                s += r_v[m].dot(&v) + r_w[m].dot(&w);
+            }
+            *sum = s;
+        });
+    blocks.iter().fold(0.0, |s, b| s + b)
 }
 
 /// The inverse of a symmetric positive-definite 3×3 block (identity if singular).
@@ -244,7 +328,6 @@ pub(crate) fn conjugate_gradient(
     params: &Params,
     lub: &LubricationModel,
     p: &ParticleState,
-    neighbors: &NeighborList,
     work: &mut FilmWork,
     cg: &mut CgWork,
     prediction: &Prediction,
@@ -287,7 +370,7 @@ pub(crate) fn conjugate_gradient(
                     Vec3::zeros()
                 };
             }
-            work.forces(p, neighbors, &cg.p_v, &cg.p_w, &mut cg.a_v, &mut cg.a_w);
+            work.forces(p, &cg.p_v, &cg.p_w, &mut cg.a_v, &mut cg.a_w);
         } else {
             cg.a_v.iter_mut().for_each(|v| *v = Vec3::zeros());
             cg.a_w.iter_mut().for_each(|v| *v = Vec3::zeros());
@@ -311,8 +394,7 @@ pub(crate) fn conjugate_gradient(
     // M/dt + Σ (c_n n nᵀ + c_t (1 − n nᵀ)) for v and I/dt + Σ R² c_t (1 − n nᵀ)
     // for ω (symmetric positive definite: M/dt > 0), inverted once per step.
     {
-        let pairs = &work.pairs;
-        let walls = &work.walls;
+        let work = &*work;
         cg.block_v
             .par_iter_mut()
             .zip(cg.block_w.par_iter_mut())
@@ -325,16 +407,10 @@ pub(crate) fn conjugate_gradient(
                 } else {
                     Mat3::identity() / (params.inv_inertia[k] * dt)
                 };
-                let films = neighbors
-                    .incident_pairs(k)
-                    .iter()
-                    .map(|&i| &pairs[i as usize])
-                    .chain(walls[k].iter())
-                    .filter(|f| f.active);
-                for f in films {
-                    let nn = f.normal * f.normal.transpose();
+                for (normal, resistance) in work.films_of(k) {
+                    let nn = normal * normal.transpose();
                     let across = Mat3::identity() - nn;
-                    let (c_n, c_t) = (f.resistance.normal, f.resistance.tangential);
+                    let (c_n, c_t) = (resistance.normal, resistance.tangential);
                     a_v += nn * c_n + across * c_t;
                     if !fixed(k) {
                         a_w += across * (r * r * c_t);
@@ -369,7 +445,6 @@ pub(crate) fn conjugate_gradient(
     apply(
         params,
         p,
-        neighbors,
         work,
         m_eff,
         &cg.x_v,
@@ -393,45 +468,23 @@ pub(crate) fn conjugate_gradient(
     let target = lub.tolerance * b_norm;
     let mut iterations = 0;
     while rz.max(0.0).sqrt() > target && iterations < lub.max_iterations {
-        apply(
-            params,
-            p,
-            neighbors,
-            work,
-            m_eff,
-            &cg.p_v,
-            &cg.p_w,
-            &mut cg.a_v,
-            &mut cg.a_w,
-        );
-        let p_ap = dot(&cg.p_v, &cg.p_w, &cg.a_v, &cg.a_w);
+        let p_ap = apply_dot(params, p, work, m_eff, cg);
         if p_ap <= 0.0 {
             break;
         }
         let alpha = rz / p_ap;
-        axpy(alpha, &cg.p_v, &cg.p_w, &mut cg.x_v, &mut cg.x_w);
-        axpy(-alpha, &cg.a_v, &cg.a_w, &mut cg.r_v, &mut cg.r_w);
-        precondition(
-            params,
-            &cg.block_v,
-            &cg.block_w,
-            &cg.r_v,
-            &cg.r_w,
-            &mut cg.z_v,
-            &mut cg.z_w,
-        );
-        let rz_new = dot(&cg.r_v, &cg.r_w, &cg.z_v, &cg.z_w);
+        let rz_new = update(params, alpha, cg);
         let beta = rz_new / rz;
         rz = rz_new;
         let (zv, zw) = (&cg.z_v, &cg.z_w);
         cg.p_v
-            .par_iter_mut()
-            .zip(zv.par_iter())
-            .for_each(|(p, z)| *p = z + beta * *p);
+            .par_chunks_mut(DOT_BLOCK)
+            .zip(zv.par_chunks(DOT_BLOCK))
+            .for_each(|(p, z)| p.iter_mut().zip(z).for_each(|(p, z)| *p = z + beta * *p));
         cg.p_w
-            .par_iter_mut()
-            .zip(zw.par_iter())
-            .for_each(|(p, z)| *p = z + beta * *p);
+            .par_chunks_mut(DOT_BLOCK)
+            .zip(zw.par_chunks(DOT_BLOCK))
+            .for_each(|(p, z)| p.iter_mut().zip(z).for_each(|(p, z)| *p = z + beta * *p));
         iterations += 1;
     }
     let residual = if b_norm > 0.0 { rz.max(0.0).sqrt() / b_norm } else { 0.0 };
@@ -446,5 +499,5 @@ pub(crate) fn conjugate_gradient(
             cg.x_w[k] = prediction.angular_velocity[k];
         }
     }
-    work.forces(p, neighbors, &cg.x_v, &cg.x_w, force_out, torque_out);
+    work.forces(p, &cg.x_v, &cg.x_w, force_out, torque_out);
 }

@@ -221,6 +221,7 @@ impl Melt {
         if let Some(ratio) = l.contact_film {
             approach::trap(params, l, ratio, p, neighbors, contacts, &mut self.work);
         }
+        self.work.compact(p, neighbors);
         self.stats.films = self.work.films();
         self.stats.iterations = 0;
         forces.lubrication.iter_mut().for_each(|f| *f = Vec3::zeros());
@@ -228,7 +229,6 @@ impl Melt {
             self.film_torque.resize(p.len(), Vec3::zeros());
             self.work.forces(
                 p,
-                neighbors,
                 &p.velocity,
                 &p.angular_velocity,
                 &mut forces.lubrication,
@@ -330,7 +330,6 @@ impl Melt {
                 params,
                 l,
                 p,
-                neighbors,
                 &mut self.work,
                 &mut self.cg,
                 &prediction,
