@@ -76,7 +76,8 @@ pub struct Lubrication {
     pub walls: bool,
     #[serde(default)]
     pub integrator: LubricationIntegrator,
-    /// Relative residual at which the conjugate-gradient solve stops.
+    /// Residual, relative to the step's forces (melt/implicit.rs), at which
+    /// the conjugate-gradient solve stops.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
     /// Iteration cap of the conjugate-gradient solve.
@@ -111,7 +112,7 @@ fn default_cutoff() -> Length {
     Length::Relative(1.0)
 }
 fn default_tolerance() -> f64 {
-    1e-10
+    1e-6
 }
 fn default_max_iterations() -> u32 {
     500

@@ -144,11 +144,20 @@ pub(crate) struct CgWork {
     p_w: Vec<Vec3>,
     a_v: Vec<Vec3>,
     a_w: Vec<Vec3>,
+    /// The film forces and torques at x (kept along with x) and at p.
+    f_v: Vec<Vec3>,
+    f_w: Vec<Vec3>,
+    fp_v: Vec<Vec3>,
+    fp_w: Vec<Vec3>,
     /// Inverses of each particle's 3×3 diagonal blocks (translation, rotation).
     block_v: Vec<Mat3>,
     block_w: Vec<Mat3>,
     /// Per block of particles: a dot product's partial sum.
     blocks: Vec<f64>,
+    /// Per particle: its films' stiffness per step, S_k = dt Σ c / m (the
+    /// larger of translation, Σ max(c_n, c_t) over m_eff, and rotation,
+    /// Σ R² c_t over I).
+    stiffness: Vec<f64>,
 }
 
 /// Σ_k a_v·b_v + a_w·b_w, in fixed blocks of particles folded in block order.
@@ -178,60 +187,70 @@ fn axpy(alpha: f64, x_v: &[Vec3], x_w: &[Vec3], y_v: &mut [Vec3], y_w: &mut [Vec
         .for_each(|(y, x)| *y += alpha * x);
 }
 
-/// A x = M/dt x − (film forces of x), with fixed-rotation ω rows the identity
-/// and the slab's out-of-plane components zero.
+/// A x = M/dt x − F with F the film forces of x, with fixed-rotation ω rows
+/// the identity and the slab's out-of-plane components zero.
 #[allow(clippy::too_many_arguments)]
-fn apply(
+fn combine(
     params: &Params,
-    p: &ParticleState,
-    work: &mut FilmWork,
     m_eff: &[f64],
     x_v: &[Vec3],
     x_w: &[Vec3],
+    f_v: &[Vec3],
+    f_w: &[Vec3],
     out_v: &mut [Vec3],
     out_w: &mut [Vec3],
 ) {
-    work.forces(p, x_v, x_w, out_v, out_w);
     let dt = params.dt;
     out_v
         .par_iter_mut()
         .zip(out_w.par_iter_mut())
         .enumerate()
-        .for_each(|(k, (fv, tw))| {
-            let mut av = m_eff[k] / dt * x_v[k] - *fv;
+        .for_each(|(k, (av, aw))| {
+            let mut v = m_eff[k] / dt * x_v[k] - f_v[k];
             let inv_i = params.inv_inertia[k];
-            let mut aw = if inv_i > 0.0 {
-                x_w[k] / (inv_i * dt) - *tw
+            let mut w = if inv_i > 0.0 {
+                x_w[k] / (inv_i * dt) - f_w[k]
             } else {
                 x_w[k]
             };
-            planar(params, &mut av, &mut aw);
-            *fv = av;
-            *tw = aw;
+            planar(params, &mut v, &mut w);
+            *av = v;
+            *aw = w;
         });
 }
 
-/// a = A p as [`apply`] finds it, with p·a summed like [`dot`] in the same
-/// pass (one task per block of the dot product).
+/// a = A p as [`combine`] finds it, with the film forces of p kept and p·a
+/// summed like [`dot`] in the same pass (one task per block of the dot
+/// product).
 fn apply_dot(params: &Params, p: &ParticleState, work: &mut FilmWork, m_eff: &[f64], cg: &mut CgWork) -> f64 {
     work.pair_forces(&cg.p_v, &cg.p_w);
     let work = &*work;
     let dt = params.dt;
     let CgWork {
-        p_v, p_w, a_v, a_w, blocks, ..
+        p_v,
+        p_w,
+        a_v,
+        a_w,
+        fp_v,
+        fp_w,
+        blocks,
+        ..
     } = cg;
     let (p_v, p_w) = (&*p_v, &*p_w);
     blocks.resize(p_v.len().div_ceil(DOT_BLOCK), 0.0);
     a_v.par_chunks_mut(DOT_BLOCK)
         .zip(a_w.par_chunks_mut(DOT_BLOCK))
+        .zip(fp_v.par_chunks_mut(DOT_BLOCK).zip(fp_w.par_chunks_mut(DOT_BLOCK)))
         .zip(blocks.par_iter_mut())
         .enumerate()
-        .for_each(|(c, ((a_v, a_w), sum))| {
+        .for_each(|(c, (((a_v, a_w), (fp_v, fp_w)), sum))| {
             let first = c * DOT_BLOCK;
             let mut s = 0.0;
             for (m, (fv, tw)) in a_v.iter_mut().zip(a_w.iter_mut()).enumerate() {
                 let k = first + m;
                 let (film_f, film_t) = work.gather(p, k, p_v, p_w);
+                fp_v[m] = film_f;
+                fp_w[m] = film_t;
                 let mut av = m_eff[k] / dt * p_v[k] - film_f;
                 let inv_i = params.inv_inertia[k];
                 let mut aw = if inv_i > 0.0 {
@@ -249,7 +268,8 @@ fn apply_dot(params: &Params, p: &ParticleState, work: &mut FilmWork, m_eff: &[f
     blocks.iter().fold(0.0, |s, b| s + b)
 }
 
-/// x += α p, r −= α a, z = D⁻¹ r, returning r·z summed like [`dot`].
+/// x += α p and the film forces at x with it, r −= α a, z = D⁻¹ r,
+/// returning r·z summed like [`dot`].
 fn update(params: &Params, alpha: f64, cg: &mut CgWork) -> f64 {
     let CgWork {
         x_v,
@@ -262,11 +282,25 @@ fn update(params: &Params, alpha: f64, cg: &mut CgWork) -> f64 {
         p_w,
         a_v,
         a_w,
+        f_v,
+        f_w,
+        fp_v,
+        fp_w,
         block_v,
         block_w,
         blocks,
+        ..
     } = cg;
     let neg = -alpha;
+    f_v.par_chunks_mut(DOT_BLOCK)
+        .zip(f_w.par_chunks_mut(DOT_BLOCK))
+        .zip(fp_v.par_chunks(DOT_BLOCK).zip(fp_w.par_chunks(DOT_BLOCK)))
+        .for_each(|((f_v, f_w), (fp_v, fp_w))| {
+            for m in 0..f_v.len() {
+                f_v[m] += alpha * fp_v[m];
+                f_w[m] += alpha * fp_w[m];
+            }
+        });
     x_v.par_chunks_mut(DOT_BLOCK)
         .zip(x_w.par_chunks_mut(DOT_BLOCK))
         .zip(r_v.par_chunks_mut(DOT_BLOCK).zip(r_w.par_chunks_mut(DOT_BLOCK)))
@@ -349,6 +383,10 @@ pub(crate) fn conjugate_gradient(
         &mut cg.p_w,
         &mut cg.a_v,
         &mut cg.a_w,
+        &mut cg.f_v,
+        &mut cg.f_w,
+        &mut cg.fp_v,
+        &mut cg.fp_w,
     ] {
         v.resize(n, Vec3::zeros());
     }
@@ -389,17 +427,22 @@ pub(crate) fn conjugate_gradient(
                 *bv = v;
                 *bw = w;
             });
+        cg.f_v.copy_from_slice(&cg.a_v);
+        cg.f_w.copy_from_slice(&cg.a_w);
     }
     // Block-Jacobi preconditioner: each particle's own 3×3 blocks of A,
     // M/dt + Σ (c_n n nᵀ + c_t (1 − n nᵀ)) for v and I/dt + Σ R² c_t (1 − n nᵀ)
     // for ω (symmetric positive definite: M/dt > 0), inverted once per step.
+    cg.stiffness.resize(n, 0.0);
     {
         let work = &*work;
         cg.block_v
             .par_iter_mut()
             .zip(cg.block_w.par_iter_mut())
+            .zip(cg.stiffness.par_iter_mut())
             .enumerate()
-            .for_each(|(k, (bv, bw))| {
+            .for_each(|(k, ((bv, bw), stiffness))| {
+                let (mut c_v, mut c_w) = (0.0, 0.0);
                 let r = p.radius[k];
                 let mut a_v = Mat3::identity() * (m_eff[k] / dt);
                 let mut a_w = if fixed(k) {
@@ -412,10 +455,13 @@ pub(crate) fn conjugate_gradient(
                     let across = Mat3::identity() - nn;
                     let (c_n, c_t) = (resistance.normal, resistance.tangential);
                     a_v += nn * c_n + across * c_t;
+                    c_v += c_n.max(c_t);
                     if !fixed(k) {
                         a_w += across * (r * r * c_t);
+                        c_w += r * r * c_t;
                     }
                 }
+                *stiffness = (c_v * dt / m_eff[k]).max(c_w * dt * params.inv_inertia[k]);
                 *bv = invert_block(&a_v);
                 *bw = invert_block(&a_w);
             });
@@ -442,16 +488,9 @@ pub(crate) fn conjugate_gradient(
         cg.x_v[k] = v;
         cg.x_w[k] = w;
     }
-    apply(
-        params,
-        p,
-        work,
-        m_eff,
-        &cg.x_v,
-        &cg.x_w,
-        &mut cg.a_v,
-        &mut cg.a_w,
-    );
+    work.forces(p, &cg.x_v, &cg.x_w, &mut cg.fp_v, &mut cg.fp_w);
+    combine(params, m_eff, &cg.x_v, &cg.x_w, &cg.fp_v, &cg.fp_w, &mut cg.a_v, &mut cg.a_w);
+    axpy(1.0, &cg.fp_v, &cg.fp_w, &mut cg.f_v, &mut cg.f_w);
     axpy(-1.0, &cg.a_v, &cg.a_w, &mut cg.r_v, &mut cg.r_w);
     precondition(
         params,
@@ -465,7 +504,15 @@ pub(crate) fn conjugate_gradient(
     cg.p_v.copy_from_slice(&cg.z_v);
     cg.p_w.copy_from_slice(&cg.z_w);
     let mut rz = dot(&cg.r_v, &cg.r_w, &cg.z_v, &cg.z_w);
-    let target = lub.tolerance * b_norm;
+    // Stop at a residual of `tolerance` / (1 + S), S the stiffest particle's
+    // films per step: D⁻¹A's condition number grows as 1 + S (the films'
+    // stiff modes against the inertia-only ones: rolling without slip, a
+    // bed's collective sliding), so this bounds the velocity error at about
+    // `tolerance` of ‖x'‖ where a loose residual would not (below ε‖b‖ only
+    // rounding is left).
+    let stiffest = cg.stiffness.iter().fold(0.0, |s: f64, &k| s.max(k));
+    let relative = lub.tolerance / (1.0 + stiffest);
+    let target = (relative * b_norm).max(f64::EPSILON * b_norm);
     let mut iterations = 0;
     while rz.max(0.0).sqrt() > target && iterations < lub.max_iterations {
         let p_ap = apply_dot(params, p, work, m_eff, cg);
@@ -490,14 +537,11 @@ pub(crate) fn conjugate_gradient(
     let residual = if b_norm > 0.0 { rz.max(0.0).sqrt() / b_norm } else { 0.0 };
     stats.iterations = iterations;
     stats.residual = residual;
-    if residual > lub.tolerance {
+    if residual > relative.max(f64::EPSILON) {
         stats.unconverged_steps += 1;
     }
-    // The film forces at x' (fixed-rotation particles keep ω_p).
-    for k in 0..n {
-        if fixed(k) {
-            cg.x_w[k] = prediction.angular_velocity[k];
-        }
-    }
-    work.forces(p, &cg.x_v, &cg.x_w, force_out, torque_out);
+    // The film forces at x' (fixed-rotation particles at ω_p), kept along
+    // with x: F(x0) + Σ α F(p), the same linear map.
+    force_out.copy_from_slice(&cg.f_v);
+    torque_out.copy_from_slice(&cg.f_w);
 }

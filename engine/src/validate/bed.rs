@@ -4,8 +4,10 @@
 //! away, so each crystal has 5–9 films (normal and tangential, pairs and
 //! walls) and creeps under its buoyant weight; lubrication only.
 //!
-//! The reference is the same backward-Euler system solved to a relative
-//! residual of 10⁻¹³ (the default stops at 10⁻¹⁰): the difference is then the
+//! The reference is the same backward-Euler system solved with
+//! `lubrication.tolerance` = 10⁻¹³ (the default is 10⁻⁶; the solve stops at
+//! a relative residual of tolerance/(1 + S), S the stiffest particle's films
+//! per step, melt/implicit.rs): the difference is then the
 //! default scheme's solver error alone. Measured: the largest displacement
 //! difference over all spheres, over the largest displacement, after a
 //! quarter of the bed's closure time T₁ = 6πηR²/W (dt = T₁/4000 at the
