@@ -81,30 +81,34 @@ impl FilmWork {
     pub fn find(&mut self, params: &Params, lub: &LubricationModel, p: &ParticleState, neighbors: &NeighborList) {
         let eta = lub.viscosity;
         self.pairs.resize(neighbors.pairs.len(), Film::default());
+        let pair_film = |pair: &[u32; 2]| {
+            let (i, j) = (pair[0] as usize, pair[1] as usize);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let d = separation(params, &p.position[i], &p.position[j]);
+            let distance = d.norm();
+            let gap = distance - ri - rj;
+            let mean_radius = 0.5 * (ri + rj);
+            if gap >= lub.cutoff(mean_radius) || distance == 0.0 {
+                return Film::default();
+            }
+            let h = effective_gap(gap, lub.min_gap(ri + rj));
+            Film {
+                active: true,
+                normal: d / distance,
+                resistance: resistance(eta, ri * rj / (ri + rj), mean_radius, h),
+            }
+        };
         self.pairs
-            .par_iter_mut()
-            .zip(neighbors.pairs.par_iter())
-            .for_each(|(film, pair)| {
-                let (i, j) = (pair[0] as usize, pair[1] as usize);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let d = separation(params, &p.position[i], &p.position[j]);
-                let distance = d.norm();
-                let gap = distance - ri - rj;
-                let mean_radius = 0.5 * (ri + rj);
-                if gap >= lub.cutoff(mean_radius) || distance == 0.0 {
-                    *film = Film::default();
-                    return;
+            .par_chunks_mut(PAIR_CHUNK)
+            .zip(neighbors.pairs.par_chunks(PAIR_CHUNK))
+            .for_each(|(films, pairs)| {
+                for (film, pair) in films.iter_mut().zip(pairs) {
+                    *film = pair_film(pair);
                 }
-                let h = effective_gap(gap, lub.min_gap(ri + rj));
-                *film = Film {
-                    active: true,
-                    normal: d / distance,
-                    resistance: resistance(eta, ri * rj / (ri + rj), mean_radius, h),
-                };
             });
         let n = p.len();
         self.walls.resize(n, [Film::default(); WALL_SLOTS]);
-        self.walls.par_iter_mut().enumerate().for_each(|(k, walls)| {
+        let wall_films = |k: usize, walls: &mut [Film; WALL_SLOTS]| {
             let r = p.radius[k];
             for (slot, (normal, gap)) in wall_gaps(params, &p.position[k], r).into_iter().enumerate() {
                 walls[slot] = if lub.walls && params.wall_active[slot] && gap < lub.cutoff(r) {
@@ -117,7 +121,15 @@ impl FilmWork {
                     Film::default()
                 };
             }
-        });
+        };
+        self.walls
+            .par_chunks_mut(GATHER_CHUNK)
+            .enumerate()
+            .for_each(|(c, walls)| {
+                for (m, walls) in walls.iter_mut().enumerate() {
+                    wall_films(c * GATHER_CHUNK + m, walls);
+                }
+            });
     }
 
     /// Build the compact film lists and the film count of every particle
@@ -126,26 +138,31 @@ impl FilmWork {
     pub fn compact(&mut self, p: &ParticleState, neighbors: &NeighborList) {
         let n = p.len();
         self.films.clear();
-        self.upper.clear();
-        self.upper.reserve(n + 1);
         self.count.clear();
         self.count.resize(n, 0);
-        for k in 0..n {
-            self.upper.push(self.films.len() as u32);
-            let own = neighbors.row[k] as usize..neighbors.row[k + 1] as usize;
-            for (film, pair) in self.pairs[own.clone()].iter().zip(&neighbors.pairs[own]) {
-                if film.active {
-                    self.films.push(PairFilm {
+        // Upper ranges: films come in pair order, i.e. by i.
+        self.upper.clear();
+        self.upper.resize(n + 1, 0);
+        let (films, upper, count) = (&mut self.films, &mut self.upper, &mut self.count);
+        films.extend(
+            self.pairs
+                .iter()
+                .zip(&neighbors.pairs)
+                .filter(|(film, _)| film.active)
+                .map(|(film, pair)| {
+                    upper[pair[0] as usize + 1] += 1;
+                    count[pair[1] as usize] += 1;
+                    PairFilm {
                         pair: *pair,
                         radius: [p.radius[pair[0] as usize], p.radius[pair[1] as usize]],
                         normal: film.normal,
                         resistance: film.resistance,
-                    });
-                    self.count[pair[1] as usize] += 1;
-                }
-            }
+                    }
+                }),
+        );
+        for k in 0..n {
+            self.upper[k + 1] += self.upper[k];
         }
-        self.upper.push(self.films.len() as u32);
         // Lower lists by a counting sort on j: films come in (i, j) order, so
         // each j receives its partners i in increasing order.
         self.lower_start.clear();
