@@ -1,7 +1,7 @@
 //! The paper's run metrics (its §3) from recorded frames alone: the bed's lower front and its
 //! dominant wavelength, the plume, the bed's top (for the cavity of [`crate::cavity`]) and the
-//! granular vortices. Heights are along the vertical axis (against gravity: y in a 2D slab, z
-//! in 3D) measured from the floor; columns are along x.
+//! granular vortices. Heights are along the vertical axis (against gravity: y in a 2D slab, y
+//! or z in 3D, [`SceneInfo::vertical_axis`]) measured from the floor; columns are along x.
 //!
 //! Operational definitions (lengths in the first frame's mean diameter d̄):
 //!
@@ -69,7 +69,7 @@ pub struct Section {
 
 impl Section {
     pub fn of(scene: &SceneInfo) -> Section {
-        let up = if scene.dimension == 2 { 1 } else { 2 };
+        let up = scene.vertical_axis();
         Section {
             up,
             x_lo: scene.domain_lo[0],

@@ -31,25 +31,23 @@ pub struct Cavity {
     pub rise: Option<(f64, f64, f64)>,
 }
 
-/// The vertical axis of a scene (y in a 2D slab, z in 3D) and the floor's side name.
-fn vertical(dimension: u8) -> (usize, &'static str) {
-    if dimension == 2 {
-        (1, "y_lo")
-    } else {
-        (2, "z_lo")
-    }
+/// The vertical axis of a scene ([`SceneInfo::vertical_axis`]) and the floor's side name.
+fn vertical(scene: &SceneInfo) -> (usize, &'static str) {
+    let up = scene.vertical_axis();
+    (up, if up == 1 { "y_lo" } else { "z_lo" })
 }
 
 /// The first inlet of `scene` on its floor, if any.
 pub fn floor_inlet(scene: &SceneInfo) -> Option<&Inlet> {
-    let (_, floor) = vertical(scene.dimension);
+    let (_, floor) = vertical(scene);
     scene.grid.as_ref()?.inlets.iter().find(|i| i.side == floor)
 }
 
 /// The cavity above `inlet` (an inlet on the floor of `scene`) over `frames` (in step order).
 pub fn cavity(frames: &[Frame], scene: &SceneInfo, inlet: &Inlet) -> Cavity {
-    let (up, _) = vertical(scene.dimension);
-    let depth = if up == 1 { 2 } else { 1 };
+    let (up, _) = vertical(scene);
+    let depth = scene.depth_axis();
+    let slab = scene.dimension == 2;
     let centre = [
         0.5 * (inlet.from[0] + inlet.to[0]),
         0.5 * (inlet.from[depth] + inlet.to[depth]),
@@ -71,7 +69,7 @@ pub fn cavity(frames: &[Frame], scene: &SceneInfo, inlet: &Inlet) -> Cavity {
                 .position
                 .iter()
                 .filter(|p| {
-                    (p[0] - centre[0]).abs() <= half_width && (up == 1 || (p[depth] - centre[1]).abs() <= half_width)
+                    (p[0] - centre[0]).abs() <= half_width && (slab || (p[depth] - centre[1]).abs() <= half_width)
                 })
                 .map(|p| p[up] - wall)
                 .reduce(f64::min),

@@ -18,6 +18,7 @@ pub mod load;
 pub mod math;
 pub mod metrics;
 pub mod montecarlo;
+pub mod paper_figures;
 pub mod plots;
 pub mod run_analysis;
 pub mod run_figures;

@@ -875,9 +875,22 @@ pub struct DiskChart {
     /// The colour of the outlined disks' outline.
     pub outline: Color,
     pub segments: Vec<Segment>,
+    /// Rectangles coloured by value through the same colour map, drawn under the disks (a
+    /// field on the cells of a grid).
+    pub cells: Vec<CellRect>,
     /// Lines of text under the chart (what the outlines and segments mark, how values were
     /// obtained).
     pub notes: Vec<String>,
+}
+
+/// A rectangle from (x0, y0) to (x1, y1) at data coordinates, coloured by `value`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellRect {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+    pub value: f64,
 }
 
 impl DiskChart {
@@ -893,12 +906,13 @@ impl DiskChart {
             width,
             outline: Color::RED,
             segments: Vec::new(),
+            cells: Vec::new(),
             notes: Vec::new(),
         }
     }
 
-    pub fn to_svg(&self) -> String {
-        let font = 13.0;
+    /// The plotting frame and the document's width and height (pixels).
+    fn layout(&self) -> (Frame, f64, f64) {
         let (left, top, right_band, bottom_band) = (90.0, 40.0, 130.0, 70.0);
         let aspect = (self.y.max - self.y.min) / (self.x.max - self.x.min);
         let frame = Frame {
@@ -907,10 +921,26 @@ impl DiskChart {
             width: self.width,
             height: self.width * aspect,
         };
-        let total_w = left + frame.width + right_band;
-        let note_size = 12.0;
         let notes_h = 18.0 * self.notes.len() as f64;
-        let total_h = top + frame.height + bottom_band + notes_h;
+        (
+            frame,
+            left + frame.width + right_band,
+            top + frame.height + bottom_band + notes_h,
+        )
+    }
+
+    /// The document's width and height (pixels), as [`DiskChart::to_svg`] draws it.
+    pub fn size(&self) -> (f64, f64) {
+        let (_, w, h) = self.layout();
+        (w, h)
+    }
+
+    pub fn to_svg(&self) -> String {
+        let font = 13.0;
+        let (frame, total_w, total_h) = self.layout();
+        let (left, top, bottom_band) = (frame.left, frame.top, 70.0);
+        let right_band = total_w - left - frame.width;
+        let note_size = 12.0;
         let mut svg = Svg::new(total_w, total_h);
         svg.text(
             total_w / 2.0,
@@ -921,6 +951,24 @@ impl DiskChart {
             "font-weight=\"bold\"",
         );
         svg.begin_clip(frame);
+        for c in &self.cells {
+            let (Some(a), Some(b)) = (
+                frame.px(&self.x, &self.y, (c.x0, c.y0)),
+                frame.px(&self.x, &self.y, (c.x1, c.y1)),
+            ) else {
+                continue;
+            };
+            let color = self.color_map.at(self.color_axis.fraction(c.value));
+            let _ = writeln!(
+                svg.out,
+                "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{}\"/>",
+                a.0.min(b.0),
+                a.1.min(b.1),
+                (a.0 - b.0).abs(),
+                (a.1 - b.1).abs(),
+                color.hex()
+            );
+        }
         let scale = frame.width / (self.x.max - self.x.min);
         // Outlined disks last, so that no neighbour covers their outline.
         let order = self

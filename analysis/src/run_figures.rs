@@ -28,6 +28,36 @@ pub fn stack(panels: &[String], width: f64, heights: &[f64]) -> String {
     out
 }
 
+/// SVG documents, each with its (width, height), laid out row by row in `columns` columns: a
+/// column as wide as its widest panel, a row as tall as its tallest (clip ids prefixed, as in
+/// [`stack`]).
+pub fn tile(panels: &[(String, (f64, f64))], columns: usize) -> String {
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns);
+    let mut widths = vec![0.0f64; columns];
+    let mut heights = vec![0.0f64; rows];
+    for (k, (_, (w, h))) in panels.iter().enumerate() {
+        widths[k % columns] = widths[k % columns].max(*w);
+        heights[k / columns] = heights[k / columns].max(*h);
+    }
+    let (total_w, total_h): (f64, f64) = (widths.iter().sum(), heights.iter().sum());
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{total_w:.0}\" height=\"{total_h:.0}\" viewBox=\"0 0 {total_w:.0} {total_h:.0}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    for (k, (svg, _)) in panels.iter().enumerate() {
+        let x: f64 = widths[..k % columns].iter().sum();
+        let y: f64 = heights[..k / columns].iter().sum();
+        let renamed = svg
+            .replace("id=\"clip", &format!("id=\"p{k}clip"))
+            .replace("url(#clip", &format!("url(#p{k}clip"));
+        out.push_str(&format!("<g transform=\"translate({x:.0} {y:.0})\">\n"));
+        out.push_str(&renamed);
+        out.push_str("</g>\n");
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
 fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     values.filter(|v| v.is_finite()).fold(None, |r, v| {
         Some(r.map_or((v, v), |(lo, hi): (f64, f64)| (lo.min(v), hi.max(v))))
@@ -153,6 +183,8 @@ pub fn trajectory(rows: &[Row]) -> Option<XyChart> {
 pub struct SnapshotView {
     pub domain: ([f64; 3], [f64; 3]),
     pub two_d: bool,
+    /// The axis drawn upwards ([`SceneInfo::vertical_axis`]).
+    pub vertical: usize,
     pub inlets: Vec<Segment>,
     pub notes: Vec<String>,
 }
@@ -165,7 +197,7 @@ impl SnapshotView {
     /// The view of `scene`'s snapshots, whose group has `group_size` particles.
     pub fn new(scene: &SceneInfo, group_size: usize) -> Self {
         let two_d = scene.dimension == 2;
-        let (vertical, depth) = if two_d { (1, 2) } else { (2, 1) };
+        let (vertical, depth) = (scene.vertical_axis(), scene.depth_axis());
         let (lo, hi) = (scene.domain_lo, scene.domain_hi);
         let mut inlets = Vec::new();
         let mut notes = vec![format!("red outline: the analysed group ({group_size} particles)")];
@@ -201,6 +233,7 @@ impl SnapshotView {
         SnapshotView {
             domain: (lo, hi),
             two_d,
+            vertical,
             inlets,
             notes,
         }
@@ -208,8 +241,8 @@ impl SnapshotView {
 }
 
 /// Every particle of a step as a disk coloured by `values`, the group (`in_group`) outlined and
-/// the inlets drawn (x–z section in 3D: the y axis of the plot is the vertical z; in 2D the
-/// slab's x–y plane). `note` is one more line under the chart.
+/// the inlets drawn (x against the vertical axis: the slab's x–y plane in 2D, in 3D the
+/// projection along the depth axis). `note` is one more line under the chart.
 #[allow(clippy::too_many_arguments)]
 pub fn snapshot(
     view: &SnapshotView,
@@ -221,7 +254,7 @@ pub fn snapshot(
     value_axis: Axis,
     note: Option<&str>,
 ) -> DiskChart {
-    let vertical = if view.two_d { 1 } else { 2 };
+    let vertical = view.vertical;
     let (lo, hi) = view.domain;
     let disks = (0..positions.len())
         .map(|k| Disk {
@@ -235,7 +268,7 @@ pub fn snapshot(
     let mut chart = DiskChart::new(
         title,
         Axis::linear("x (m)", lo[0], hi[0]),
-        Axis::linear(if view.two_d { "y (m)" } else { "z (m)" }, lo[vertical], hi[vertical]),
+        Axis::linear(["x (m)", "y (m)", "z (m)"][vertical], lo[vertical], hi[vertical]),
         disks,
         value_axis,
         520.0,
@@ -267,13 +300,7 @@ pub fn phi_axis(values: &[f64], phimax: f64) -> Axis {
 /// is made of blocks; the interpolated reading is smooth between cell centres), or from a
 /// sampling sphere around each centre (a run without a grid).
 pub fn phi_note(scene: &SceneInfo, reading: Option<Reading>, phi_radius: f64) -> String {
-    let cells = |g: &crate::scene::GridInfo| {
-        format!(
-            "{}×{} cells",
-            g.cells[0],
-            if scene.dimension == 2 { g.cells[1] } else { g.cells[2] }
-        )
-    };
+    let cells = |g: &crate::scene::GridInfo| format!("{}×{} cells", g.cells[0], g.cells[scene.vertical_axis()]);
     match (&scene.grid, reading) {
         (Some(g), Some(Reading::Cell)) => format!(
             "Φ of the melt-grid cell holding each centre (reading cell, {}): particles of one cell share its Φ, hence the blocks",

@@ -19,18 +19,22 @@ use crate::bed_metrics::{self, crossing_time, BedParams, Events, FrameMetrics, S
 use crate::cavity::{self, Cavity};
 use crate::figure_index::{index_html, Entry};
 use crate::load::{read_frames, LoadError, Run};
+use crate::paper_figures::{self, DrawnRun, FigureOptions};
 use crate::plots::{literal, Axis, Color, Series, XyChart};
 use crate::run_analysis::AnalyzeError;
+use crate::run_figures::Figure;
 
 /// Frames read per pass over the tables (bounds the memory of a long run).
 const CHUNK: usize = 64;
 
 /// What `mush metrics` is asked.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MetricsOptions {
     pub params: BedParams,
     /// Every `every`-th recorded step (1 = all).
     pub every: u64,
+    /// When the paper's figures show a run or pair ([`crate::paper_figures`]).
+    pub figures: FigureOptions,
 }
 
 /// A run's metrics: what `metrics.json` holds.
@@ -42,6 +46,8 @@ pub struct RunMetrics {
     pub mean_diameter: f64,
     pub parameters: BedParams,
     pub every: u64,
+    /// The times the paper's figures were asked for (s).
+    pub figures: FigureOptions,
     /// Columns across the section and their width (m).
     pub columns: usize,
     pub column_width: f64,
@@ -125,6 +131,7 @@ pub fn compute(run_dir: &Path, options: &MetricsOptions) -> Result<Computed, Ana
         mean_diameter: d,
         parameters: *params,
         every: options.every.max(1),
+        figures: options.figures.clone(),
         columns,
         column_width,
         vertical_axis: if section.up == 1 { "y" } else { "z" }.into(),
@@ -401,7 +408,9 @@ fn event_lines(e: &Events) -> Vec<String> {
 /// Computes and writes a run's metrics into `out_dir`; returns them.
 pub fn metrics(run_dir: &Path, out_dir: &Path, options: &MetricsOptions) -> Result<Computed, AnalyzeError> {
     let mut c = compute(run_dir, options)?;
-    let mut outputs = run_outputs(&c, &[])?;
+    let label = literal(&c.summary.scene);
+    let (paper, notes) = paper_figures_of(&[(label.as_str(), run_dir, &c)], &options.figures, None)?;
+    let mut outputs = run_outputs(&c, &paper, &notes)?;
     c.summary.files = outputs.iter().map(|(n, _)| n.clone()).collect();
     c.summary.files.push("metrics.json".into());
     let json = serde_json::to_string_pretty(&c.summary).map_err(|e| AnalyzeError::Write(e.to_string()))?;
@@ -410,7 +419,34 @@ pub fn metrics(run_dir: &Path, out_dir: &Path, options: &MetricsOptions) -> Resu
     Ok(c)
 }
 
-fn run_outputs(c: &Computed, extra_lines: &[String]) -> Result<Vec<(String, Vec<u8>)>, AnalyzeError> {
+/// The paper's figures of a run or pair ([`crate::paper_figures`]), with a note for each not
+/// drawn and why; for a pair (`delays`), its fronts with the delays marked.
+fn paper_figures_of(
+    runs: &[DrawnRun],
+    options: &FigureOptions,
+    delays: Option<&PairDelays>,
+) -> Result<(Vec<Figure>, Vec<String>), AnalyzeError> {
+    let mut figures = Vec::new();
+    let mut notes = Vec::new();
+    match paper_figures::fig3(runs, &options.snapshot_times)? {
+        Some(f) => figures.push(f),
+        None => notes.push("fig3_snapshots.svg: no analysed step".to_string()),
+    }
+    match paper_figures::fig6(runs, options.slice_time, options.slice_thickness)? {
+        Some(f) => figures.push(f),
+        None => notes.push("fig6_slice.svg: drawn for 3D runs only".to_string()),
+    }
+    match paper_figures::fig7(runs, options.phi_time)? {
+        Some(f) => figures.push(f),
+        None => notes.push("fig7_phi.svg: the run has no melt grid or no fluid table".to_string()),
+    }
+    if let (Some(d), [a, b]) = (delays, runs) {
+        figures.push(paper_figures::fronts_delay([a.0, b.0], [a.2, b.2], d));
+    }
+    Ok((figures, notes))
+}
+
+fn run_outputs(c: &Computed, paper: &[Figure], notes: &[String]) -> Result<Vec<(String, Vec<u8>)>, AnalyzeError> {
     let mut outputs = vec![
         (
             "metrics.parquet".to_string(),
@@ -421,10 +457,10 @@ fn run_outputs(c: &Computed, extra_lines: &[String]) -> Result<Vec<(String, Vec<
             front_table(c).map_err(AnalyzeError::Write)?,
         ),
     ];
-    let figs = figures(&[(literal(&c.summary.scene).as_str(), c)]);
+    let mut figs = figures(&[(literal(&c.summary.scene).as_str(), c)]);
+    figs.extend(paper.iter().map(|f| (f.file.clone(), f.svg.clone(), f.caption.clone())));
     let mut lines = vec![format!("Run {}: {} analysed steps.", c.summary.run, c.frames.len())];
     lines.extend(event_lines(&c.summary.events));
-    lines.extend(extra_lines.iter().cloned());
     lines.extend(c.summary.definitions.iter().cloned());
     let entries: Vec<Entry> = figs
         .iter()
@@ -452,7 +488,7 @@ fn run_outputs(c: &Computed, extra_lines: &[String]) -> Result<Vec<(String, Vec<
         &format!("{} — metrics", c.summary.scene),
         &lines,
         &entries,
-        &[],
+        notes,
         &others,
     );
     outputs.push(("index.html".into(), page.into_bytes()));
@@ -645,7 +681,7 @@ pub fn pair_metrics(pair_dir: &Path, out_dir: &Path, options: &MetricsOptions) -
     for ((value, _), c) in runs.iter().zip(&computed) {
         let sub = mush_engine::pair::variant_dir_name(&key, value);
         let mut summary = c.summary.clone();
-        let files = run_outputs(c, &[])?;
+        let files = run_outputs(c, &[], &[])?;
         summary.files = files.iter().map(|(n, _)| n.clone()).collect();
         summary.files.push("metrics.json".into());
         for (name, bytes) in files {
@@ -655,7 +691,12 @@ pub fn pair_metrics(pair_dir: &Path, out_dir: &Path, options: &MetricsOptions) -
         outputs.push((format!("{sub}/metrics.json"), (json + "\n").into_bytes()));
     }
     let labels: Vec<String> = names.iter().map(|v| format!("{key}={v}")).collect();
-    let figs = figures(&[(labels[0].as_str(), &computed[0]), (labels[1].as_str(), &computed[1])]);
+    let mut figs = figures(&[(labels[0].as_str(), &computed[0]), (labels[1].as_str(), &computed[1])]);
+    let drawn: Vec<DrawnRun> = (0..2)
+        .map(|k| (labels[k].as_str(), runs[k].1.as_path(), &computed[k]))
+        .collect();
+    let (paper, paper_notes) = paper_figures_of(&drawn, &options.figures, Some(&d))?;
+    figs.extend(paper.into_iter().map(|f| (f.file, f.svg, f.caption)));
     let mut delay_chart = XyChart::new(
         &format!("Delay of {} against {}", labels[1], labels[0]),
         Axis::linear("height above the floor (mm)", 0.0, 1e3 * computed[0].summary.height),
@@ -724,7 +765,7 @@ pub fn pair_metrics(pair_dir: &Path, out_dir: &Path, options: &MetricsOptions) -
             caption: "the delay of every event and level".into(),
         }])
         .collect();
-    let page = index_html("pair — metrics and delays", &lines, &entries, &[], &others);
+    let page = index_html("pair — metrics and delays", &lines, &entries, &paper_notes, &others);
     outputs.push(("index.html".into(), page.into_bytes()));
     let json = serde_json::to_string_pretty(&d).map_err(|e| AnalyzeError::Write(e.to_string()))?;
     outputs.push(("delays.json".into(), (json + "\n").into_bytes()));

@@ -234,6 +234,21 @@ fn vec3(root: &Value, key: &str) -> Result<Option<[f64; 3]>, SceneError> {
 }
 
 impl SceneInfo {
+    /// The vertical axis, the one gravity acts along: y in a 2D slab (the x–y plane); in 3D
+    /// the larger of gravity's y and z components (z without gravity, or when they tie).
+    pub fn vertical_axis(&self) -> usize {
+        if self.dimension == 2 || self.gravity[1].abs() > self.gravity[2].abs() {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// The depth axis: the one neither across (x) nor vertical (z in a 2D slab).
+    pub fn depth_axis(&self) -> usize {
+        3 - self.vertical_axis()
+    }
+
     /// Parses the scene TOML text.
     pub fn parse(text: &str) -> Result<SceneInfo, SceneError> {
         let root: Value =

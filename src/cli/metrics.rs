@@ -10,6 +10,7 @@ use mush_analysis::bed_metrics::{BedParams, Events};
 use mush_analysis::ensemble_members::is_ensemble;
 use mush_analysis::ensemble_metrics::{ensemble_metrics, EnsembleMetrics};
 use mush_analysis::ensemble_stats::{display_unit, spread_text, verdict};
+use mush_analysis::paper_figures::{FigureOptions, PAPER_SNAPSHOT_TIMES};
 use mush_analysis::run_metrics::{default_out_dir, is_pair, metrics, pair_metrics, MetricsOptions};
 
 use super::CliResult;
@@ -40,6 +41,19 @@ pub struct Args {
     /// Side of the cells the crystals' velocity is binned in for the vortices (mean diameters).
     #[arg(long, default_value_t = 2.0)]
     pub vortex_cell: f64,
+    /// Times of the snapshots of Fig. 3 (s), each shown at the nearest analysed step (a time
+    /// past the run's end at its last).
+    #[arg(long, value_delimiter = ',', default_values_t = PAPER_SNAPSHOT_TIMES)]
+    pub snapshot_times: Vec<f64>,
+    /// Time of the Φ maps of Fig. 7 (s; runs with a melt grid).
+    #[arg(long, default_value_t = 9.8)]
+    pub phi_time: f64,
+    /// Time of the mid-depth slice of Fig. 6 (s; 3D runs).
+    #[arg(long, default_value_t = 22.0)]
+    pub slice_time: f64,
+    /// Thickness of Fig. 6's slice along the depth (mean diameters).
+    #[arg(long, default_value_t = 2.0)]
+    pub slice_thickness: f64,
 }
 
 fn time(t: Option<f64>) -> String {
@@ -86,10 +100,11 @@ pub fn main(args: Args) -> CliResult {
         args.column_width > 0.0,
         args.onset_depth > 0.0,
         args.vortex_cell > 0.0,
+        args.slice_thickness > 0.0,
     ];
     if positive.contains(&false) || args.every == 0 || args.min_cluster == 0 {
         return Err(
-            "--column-width, --onset-depth and --vortex-cell must be > 0, --link-gap ≥ 0, --every and --min-cluster ≥ 1"
+            "--column-width, --onset-depth, --vortex-cell and --slice-thickness must be > 0, --link-gap ≥ 0, --every and --min-cluster ≥ 1"
                 .into(),
         );
     }
@@ -102,6 +117,12 @@ pub fn main(args: Args) -> CliResult {
             vortex_cell: args.vortex_cell,
         },
         every: args.every,
+        figures: FigureOptions {
+            snapshot_times: args.snapshot_times.clone(),
+            phi_time: args.phi_time,
+            slice_time: args.slice_time,
+            slice_thickness: args.slice_thickness,
+        },
     };
     let out = args.out.clone().unwrap_or_else(|| default_out_dir(&args.dir));
     if is_ensemble(&args.dir) {
