@@ -72,7 +72,12 @@ fn fig3_and_the_fronts_of_a_pair_show_what_the_records_hold() {
     for panel in &p {
         assert_eq!(panel.matches("<circle").count(), 280);
     }
-    for (panel, block) in [(p[0], "#440154"), (p[1], "#21908d"), (p[2], "#440154"), (p[3], "#21908d")] {
+    for (panel, block) in [
+        (p[0], "#440154"),
+        (p[1], "#21908d"),
+        (p[2], "#440154"),
+        (p[3], "#21908d"),
+    ] {
         assert_eq!(panel.matches(&format!("fill=\"{block}\"/>")).count(), 16, "{block}");
         assert_eq!(panel.matches("fill=\"#fde725\"/>").count(), 264);
     }

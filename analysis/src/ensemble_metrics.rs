@@ -131,8 +131,32 @@ fn moved_series(c: &Computed) -> Vec<(&'static str, Vec<(f64, f64)>)> {
 /// metric), every member's (first, second) values.
 type Row = (String, String, Option<String>, Option<f64>, Vec<[Option<f64>; 2]>);
 
-/// The statistics of the members' computed runs (`runs[m] = [first, second]`).
+/// The displacements of each moving series (plume front, bed front median, cavity roof) at
+/// which every run of every ensemble of `ensembles` is timed: [`LEVELS`] up to the smallest
+/// total movement of them all (none for a series some run does not move along).
+pub fn common_displacements(ensembles: &[&[[Computed; 2]]]) -> [Vec<f64>; 3] {
+    let series: Vec<Vec<(&'static str, Vec<(f64, f64)>)>> = ensembles
+        .iter()
+        .flat_map(|runs| runs.iter().flat_map(|p| [moved_series(&p[0]), moved_series(&p[1])]))
+        .collect();
+    std::array::from_fn(|k| {
+        let all: Vec<&[(f64, f64)]> = series.iter().map(|s| s[k].1.as_slice()).collect();
+        if all.is_empty() {
+            Vec::new()
+        } else {
+            common_levels(&all, true, LEVELS)
+        }
+    })
+}
+
+/// The statistics of the members' computed runs (`runs[m] = [first, second]`), the moving
+/// series timed at the distances every run of this ensemble moves.
 pub fn aggregate(runs: &[[Computed; 2]]) -> Vec<MetricStats> {
+    aggregate_at(runs, &common_displacements(&[runs]))
+}
+
+/// [`aggregate`] with the moving series timed at the given displacements (per series, m).
+pub fn aggregate_at(runs: &[[Computed; 2]], displacements: &[Vec<f64>; 3]) -> Vec<MetricStats> {
     let mut rows: Vec<Row> = Vec::new();
     if let Some(first) = runs.first() {
         for (k, (name, unit, _)) in scalar_metrics(&first[0]).into_iter().enumerate() {
@@ -166,11 +190,7 @@ pub fn aggregate(runs: &[[Computed; 2]]) -> Vec<MetricStats> {
                     .map(|p| [furthest(&p[0][k].1), furthest(&p[1][k].1)])
                     .collect(),
             ));
-            let all: Vec<&[(f64, f64)]> = series
-                .iter()
-                .flat_map(|p| [p[0][k].1.as_slice(), p[1][k].1.as_slice()])
-                .collect();
-            for (j, moved) in common_levels(&all, true, LEVELS).into_iter().enumerate() {
+            for (j, &moved) in displacements[k].iter().enumerate() {
                 let values = series
                     .iter()
                     .map(|p| {
@@ -387,8 +407,22 @@ fn event_chart(title: &str, metrics: &[MetricStats]) -> Option<XyChart> {
     Some(chart)
 }
 
-/// The statistics of the ensemble in `dir`, written into `out_dir`.
-pub fn ensemble_metrics(dir: &Path, out_dir: &Path, options: &MetricsOptions) -> Result<EnsembleMetrics, AnalyzeError> {
+/// An ensemble's finished members, read and computed.
+pub struct LoadedEnsemble {
+    pub plan: EnsembleMembers,
+    /// (seed, directory) of each finished member, in the order of `runs`.
+    pub members: Vec<(u64, String)>,
+    /// Seeds of the members not finished.
+    pub unfinished: Vec<u64>,
+    /// Each finished member's [first, second] run metrics.
+    pub runs: Vec<[Computed; 2]>,
+    /// The directory of the first finished member's first run.
+    pub first_run: std::path::PathBuf,
+}
+
+/// Reads the ensemble in `dir` (a `mush ensemble` directory varying one key over two values)
+/// and computes the metrics of every run of its finished members.
+pub fn load(dir: &Path, options: &MetricsOptions) -> Result<LoadedEnsemble, AnalyzeError> {
     let plan = EnsembleMembers::read(dir).map_err(AnalyzeError::Write)?;
     if plan.values.len() != 2 {
         return Err(AnalyzeError::Write(format!(
@@ -401,6 +435,7 @@ pub fn ensemble_metrics(dir: &Path, out_dir: &Path, options: &MetricsOptions) ->
     let mut members = Vec::new();
     let mut unfinished = Vec::new();
     let mut runs: Vec<[Computed; 2]> = Vec::new();
+    let mut first_run = None;
     for m in &plan.members {
         if m.pair.is_none() {
             unfinished.push(m.seed);
@@ -420,13 +455,32 @@ pub fn ensemble_metrics(dir: &Path, out_dir: &Path, options: &MetricsOptions) ->
         }
         runs.push([compute(&pair[0].1, options)?, compute(&pair[1].1, options)?]);
         members.push((m.seed, m.dir.clone()));
+        first_run.get_or_insert_with(|| pair[0].1.clone());
     }
-    if runs.is_empty() {
+    let Some(first_run) = first_run else {
         return Err(AnalyzeError::Write(format!(
             "{} holds no finished member yet; run `mush ensemble` again to finish them",
             dir.display()
         )));
-    }
+    };
+    Ok(LoadedEnsemble {
+        plan,
+        members,
+        unfinished,
+        runs,
+        first_run,
+    })
+}
+
+/// The statistics of the ensemble in `dir`, written into `out_dir`.
+pub fn ensemble_metrics(dir: &Path, out_dir: &Path, options: &MetricsOptions) -> Result<EnsembleMetrics, AnalyzeError> {
+    let LoadedEnsemble {
+        plan,
+        members,
+        unfinished,
+        runs,
+        ..
+    } = load(dir, options)?;
     let metrics = aggregate(&runs);
     let conditions: Vec<String> = plan.values.iter().map(|v| format!("{}={v}", plan.key)).collect();
     let mut outputs: Vec<(String, Vec<u8>)> = vec![(

@@ -25,6 +25,7 @@ pub mod run_figures;
 pub mod run_metrics;
 pub mod scaling;
 pub mod scene;
+pub mod sensitivity;
 pub mod smooth;
 pub mod summary;
 pub mod table;

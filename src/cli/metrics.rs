@@ -12,6 +12,7 @@ use mush_analysis::ensemble_metrics::{ensemble_metrics, EnsembleMetrics};
 use mush_analysis::ensemble_stats::{display_unit, spread_text, verdict};
 use mush_analysis::paper_figures::{FigureOptions, PAPER_SNAPSHOT_TIMES};
 use mush_analysis::run_metrics::{default_out_dir, is_pair, metrics, pair_metrics, MetricsOptions};
+use mush_analysis::sensitivity::{sensitivity, summary_lines};
 
 use super::CliResult;
 
@@ -54,6 +55,11 @@ pub struct Args {
     /// Thickness of Fig. 6's slice along the depth (mean diameters).
     #[arg(long, default_value_t = 2.0)]
     pub slice_thickness: f64,
+    /// Sensitivity: an ensemble differing from DIR (an ensemble) in its scene; reports which
+    /// delays the keys that differ move by more than the realization scatter (repeatable;
+    /// default output <DIR>-sensitivity).
+    #[arg(long, value_name = "ENSEMBLE")]
+    pub against: Vec<PathBuf>,
 }
 
 fn time(t: Option<f64>) -> String {
@@ -124,6 +130,31 @@ pub fn main(args: Args) -> CliResult {
             slice_thickness: args.slice_thickness,
         },
     };
+    if !args.against.is_empty() {
+        if !is_ensemble(&args.dir) {
+            return Err(format!(
+                "--against compares ensembles: {} is not one (no members.json)",
+                args.dir.display()
+            )
+            .into());
+        }
+        let name = args
+            .dir
+            .file_name()
+            .map_or("ensemble".into(), |n| n.to_string_lossy().into_owned());
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| args.dir.with_file_name(format!("{name}-sensitivity")));
+        let others: Vec<&std::path::Path> = args.against.iter().map(PathBuf::as_path).collect();
+        let s = sensitivity(&args.dir, &others, &out, &options).map_err(|e| e.to_string())?;
+        println!("base {} ({} members): {} over {:?}", s.base, s.members, s.key, s.values);
+        for line in summary_lines(&s) {
+            println!("{line}");
+        }
+        println!("wrote {} (open index.html)", out.display());
+        return Ok(());
+    }
     let out = args.out.clone().unwrap_or_else(|| default_out_dir(&args.dir));
     if is_ensemble(&args.dir) {
         let e = ensemble_metrics(&args.dir, &out, &options).map_err(|e| e.to_string())?;
