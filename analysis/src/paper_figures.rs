@@ -460,6 +460,20 @@ pub fn fronts_delay(labels: [&str; 2], runs: [&Computed; 2], delays: &PairDelays
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     let t = if t.1 > t.0 { t } else { (t.0 - 0.5, t.0 + 0.5) };
     let height = runs[0].summary.height;
+    let series = [level_series(runs[0]), level_series(runs[1])];
+    // The heights the series span, padded by a tenth, within the tank.
+    let (lo, hi) = series
+        .iter()
+        .flatten()
+        .flat_map(|s| s.1.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if hi > lo {
+        let pad = 0.1 * (hi - lo);
+        ((lo - pad).max(0.0), (hi + pad).min(height))
+    } else {
+        (0.0, height)
+    };
     let mut chart = XyChart::new(
         &format!(
             "Fronts of {} (solid) and {} (dashed) and their delays",
@@ -467,10 +481,9 @@ pub fn fronts_delay(labels: [&str; 2], runs: [&Computed; 2], delays: &PairDelays
             literal(labels[1])
         ),
         Axis::linear("t (s)", t.0, t.1),
-        Axis::linear("height above the floor (mm)", 0.0, 1e3 * height),
+        Axis::linear("height above the floor (mm)", 1e3 * lo, 1e3 * hi),
     );
     chart.width = 960.0;
-    let series = [level_series(runs[0]), level_series(runs[1])];
     let mm = |s: &[(f64, f64)]| s.iter().map(|&(t, h)| (t, 1e3 * h)).collect::<Vec<_>>();
     for k in 0..3 {
         let name = series[0][k].0;
