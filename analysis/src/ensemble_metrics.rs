@@ -110,7 +110,10 @@ fn scalar_metrics(c: &Computed) -> Vec<(&'static str, &'static str, Option<f64>)
 
 /// A run's plume front, bed front median and cavity roof as the distance moved from their first
 /// finite value, in their direction of motion (down for the fronts, up for the roof).
-fn moved_series(c: &Computed) -> Vec<(&'static str, Vec<(f64, f64)>)> {
+/// Named (time, distance moved) series.
+type MovedSeries = Vec<(&'static str, Vec<(f64, f64)>)>;
+
+fn moved_series(c: &Computed) -> MovedSeries {
     level_series(c)
         .into_iter()
         .map(|(name, s, rising)| {
@@ -135,7 +138,7 @@ type Row = (String, String, Option<String>, Option<f64>, Vec<[Option<f64>; 2]>);
 /// which every run of every ensemble of `ensembles` is timed: [`LEVELS`] up to the smallest
 /// total movement of them all (none for a series some run does not move along).
 pub fn common_displacements(ensembles: &[&[[Computed; 2]]]) -> [Vec<f64>; 3] {
-    let series: Vec<Vec<(&'static str, Vec<(f64, f64)>)>> = ensembles
+    let series: Vec<MovedSeries> = ensembles
         .iter()
         .flat_map(|runs| runs.iter().flat_map(|p| [moved_series(&p[0]), moved_series(&p[1])]))
         .collect();

@@ -485,8 +485,7 @@ pub fn fronts_delay(labels: [&str; 2], runs: [&Computed; 2], delays: &PairDelays
     );
     chart.width = 960.0;
     let mm = |s: &[(f64, f64)]| s.iter().map(|&(t, h)| (t, 1e3 * h)).collect::<Vec<_>>();
-    for k in 0..3 {
-        let name = series[0][k].0;
+    for (k, (name, _, _)) in series[0].iter().enumerate() {
         for (r, dashed) in [(0, false), (1, true)] {
             let points: Vec<(f64, f64)> = mm(&series[r][k].1);
             if points.iter().all(|p| !p.1.is_finite()) {

@@ -2,7 +2,8 @@
 //! plume, cavity, granular vortices) from a recorded run's files alone; for the output
 //! directory of `mush pair`, both variants' metrics and the delay of each between them; for
 //! that of `mush ensemble`, every metric's spread over the realizations and each delay's
-//! tests.
+//! tests; with `--against OTHER …`, which scene keys move the ensemble's delays by more than
+//! the realization scatter. Runs and pairs also get the paper's Figs. 3, 6 and 7.
 
 use std::path::PathBuf;
 
@@ -135,8 +136,7 @@ pub fn main(args: Args) -> CliResult {
             return Err(format!(
                 "--against compares ensembles: {} is not one (no members.json)",
                 args.dir.display()
-            )
-            .into());
+            ));
         }
         let name = args
             .dir
