@@ -958,15 +958,15 @@ impl DiskChart {
             ) else {
                 continue;
             };
-            let color = self.color_map.at(self.color_axis.fraction(c.value));
+            // Stroked in its own colour, so that no seam shows between neighbouring cells.
+            let color = self.color_map.at(self.color_axis.fraction(c.value)).hex();
             let _ = writeln!(
                 svg.out,
-                "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{}\"/>",
+                "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{color}\" stroke=\"{color}\" stroke-width=\"0.6\"/>",
                 a.0.min(b.0),
                 a.1.min(b.1),
                 (a.0 - b.0).abs(),
                 (a.1 - b.1).abs(),
-                color.hex()
             );
         }
         let scale = frame.width / (self.x.max - self.x.min);
@@ -1160,6 +1160,41 @@ mod tests {
         // The segment on the floor: 0.4..0.6 of 400 px from x = 90 px, at the frame's bottom.
         assert!(svg.contains("<line x1=\"250.00\" y1=\"240.00\" x2=\"330.00\" y2=\"240.00\" stroke=\"#ff7f0e\""));
         assert!(svg.contains(">red outline: the group</text>"));
+    }
+
+    #[test]
+    fn cells_are_drawn_under_the_disks_and_the_size_is_the_documents() {
+        let mut chart = DiskChart::new(
+            "field",
+            Axis::linear("x (m)", 0.0, 1.0),
+            Axis::linear("y (m)", 0.0, 0.5),
+            vec![Disk {
+                x: 0.5,
+                y: 0.25,
+                radius: 0.05,
+                value: 0.0,
+                outlined: false,
+            }],
+            Axis::linear("Φ", 0.0, 1.0),
+            400.0,
+        );
+        chart.cells.push(CellRect {
+            x0: 0.0,
+            y0: 0.0,
+            x1: 0.5,
+            y1: 0.25,
+            value: 1.0,
+        });
+        let svg = chart.to_svg();
+        // The lower-left quarter: x 90–290 px, y 140–240 px (the frame's top at 40 px, 200 px high).
+        let cell =
+            "<rect x=\"90.00\" y=\"140.00\" width=\"200.00\" height=\"100.00\" fill=\"#fde725\" stroke=\"#fde725\"";
+        assert!(svg.contains(cell), "{svg}");
+        assert!(svg.find(cell).unwrap() < svg.find("<circle").unwrap());
+        let (w, h) = chart.size();
+        assert!(svg.starts_with(&format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\""
+        )));
     }
 
     #[test]

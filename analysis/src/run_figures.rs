@@ -45,8 +45,9 @@ pub fn tile(panels: &[(String, (f64, f64))], columns: usize) -> String {
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{total_w:.0}\" height=\"{total_h:.0}\" viewBox=\"0 0 {total_w:.0} {total_h:.0}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     );
     for (k, (svg, _)) in panels.iter().enumerate() {
-        let x: f64 = widths[..k % columns].iter().sum();
-        let y: f64 = heights[..k / columns].iter().sum();
+        // A fold from +0: the sum of an empty slice of f64 is −0, printed "-0".
+        let x = widths[..k % columns].iter().fold(0.0, |a, b| a + b);
+        let y = heights[..k / columns].iter().fold(0.0, |a, b| a + b);
         let renamed = svg
             .replace("id=\"clip", &format!("id=\"p{k}clip"))
             .replace("url(#clip", &format!("url(#p{k}clip"));
@@ -382,4 +383,28 @@ pub fn snapshots(data: &[SnapshotData], view: &SnapshotView, phimax: f64, phi_no
         });
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiles_take_the_widest_of_each_column_and_the_tallest_of_each_row() {
+        let panel = |k: usize| format!("<svg><clipPath id=\"clip1\"/><g clip-path=\"url(#clip1)\">{k}</g></svg>\n");
+        let panels = vec![
+            (panel(0), (100.0, 50.0)),
+            (panel(1), (80.0, 70.0)),
+            (panel(2), (60.0, 40.0)),
+        ];
+        let svg = tile(&panels, 2);
+        assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"180\" height=\"110\""));
+        assert!(
+            svg.contains(
+                "<g transform=\"translate(100 0)\">\n<svg><clipPath id=\"p1clip1\"/><g clip-path=\"url(#p1clip1)\">1"
+            ),
+            "{svg}"
+        );
+        assert!(svg.contains("<g transform=\"translate(0 70)\">\n<svg><clipPath id=\"p2clip1\"/>"));
+    }
 }
