@@ -217,7 +217,11 @@ fn chart(comparisons: &[Comparison]) -> Option<XyChart> {
     let top = hi + pad + line * comparisons.len() as f64;
     let mut chart = XyChart::new(
         "Change of each delay from the base ensemble (± the realization scatter)",
-        Axis::linear("ensemble", 0.5, comparisons.len() as f64 + 0.5),
+        Axis::linear(
+            "ensemble (numbered as listed at the top)",
+            0.5,
+            comparisons.len() as f64 + 0.5,
+        ),
         Axis::linear("change of the delay (s)", lo - pad, top),
     );
     chart.width = 960.0;
@@ -270,6 +274,12 @@ fn chart(comparisons: &[Comparison]) -> Option<XyChart> {
             at: (0.55, top - line * (k as f64 + 0.7)),
             text: format!("{}: {}", k + 1, literal(&c.label)),
             color: Color(60, 60, 60),
+        });
+        // The ensemble's number under its column.
+        chart.annotations.push(Annotation {
+            at: (k as f64 + 1.1, lo - 0.6 * pad),
+            text: format!("{}", k + 1),
+            color: Color::BLACK,
         });
     }
     Some(chart)
