@@ -875,9 +875,22 @@ pub struct DiskChart {
     /// The colour of the outlined disks' outline.
     pub outline: Color,
     pub segments: Vec<Segment>,
+    /// Rectangles coloured by value through the same colour map, drawn under the disks (a
+    /// field on the cells of a grid).
+    pub cells: Vec<CellRect>,
     /// Lines of text under the chart (what the outlines and segments mark, how values were
     /// obtained).
     pub notes: Vec<String>,
+}
+
+/// A rectangle from (x0, y0) to (x1, y1) at data coordinates, coloured by `value`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellRect {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+    pub value: f64,
 }
 
 impl DiskChart {
@@ -893,12 +906,13 @@ impl DiskChart {
             width,
             outline: Color::RED,
             segments: Vec::new(),
+            cells: Vec::new(),
             notes: Vec::new(),
         }
     }
 
-    pub fn to_svg(&self) -> String {
-        let font = 13.0;
+    /// The plotting frame and the document's width and height (pixels).
+    fn layout(&self) -> (Frame, f64, f64) {
         let (left, top, right_band, bottom_band) = (90.0, 40.0, 130.0, 70.0);
         let aspect = (self.y.max - self.y.min) / (self.x.max - self.x.min);
         let frame = Frame {
@@ -907,10 +921,26 @@ impl DiskChart {
             width: self.width,
             height: self.width * aspect,
         };
-        let total_w = left + frame.width + right_band;
-        let note_size = 12.0;
         let notes_h = 18.0 * self.notes.len() as f64;
-        let total_h = top + frame.height + bottom_band + notes_h;
+        (
+            frame,
+            left + frame.width + right_band,
+            top + frame.height + bottom_band + notes_h,
+        )
+    }
+
+    /// The document's width and height (pixels), as [`DiskChart::to_svg`] draws it.
+    pub fn size(&self) -> (f64, f64) {
+        let (_, w, h) = self.layout();
+        (w, h)
+    }
+
+    pub fn to_svg(&self) -> String {
+        let font = 13.0;
+        let (frame, total_w, total_h) = self.layout();
+        let (left, top, bottom_band) = (frame.left, frame.top, 70.0);
+        let right_band = total_w - left - frame.width;
+        let note_size = 12.0;
         let mut svg = Svg::new(total_w, total_h);
         svg.text(
             total_w / 2.0,
@@ -921,6 +951,24 @@ impl DiskChart {
             "font-weight=\"bold\"",
         );
         svg.begin_clip(frame);
+        for c in &self.cells {
+            let (Some(a), Some(b)) = (
+                frame.px(&self.x, &self.y, (c.x0, c.y0)),
+                frame.px(&self.x, &self.y, (c.x1, c.y1)),
+            ) else {
+                continue;
+            };
+            // Stroked in its own colour, so that no seam shows between neighbouring cells.
+            let color = self.color_map.at(self.color_axis.fraction(c.value)).hex();
+            let _ = writeln!(
+                svg.out,
+                "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{color}\" stroke=\"{color}\" stroke-width=\"0.6\"/>",
+                a.0.min(b.0),
+                a.1.min(b.1),
+                (a.0 - b.0).abs(),
+                (a.1 - b.1).abs(),
+            );
+        }
         let scale = frame.width / (self.x.max - self.x.min);
         // Outlined disks last, so that no neighbour covers their outline.
         let order = self
@@ -1112,6 +1160,41 @@ mod tests {
         // The segment on the floor: 0.4..0.6 of 400 px from x = 90 px, at the frame's bottom.
         assert!(svg.contains("<line x1=\"250.00\" y1=\"240.00\" x2=\"330.00\" y2=\"240.00\" stroke=\"#ff7f0e\""));
         assert!(svg.contains(">red outline: the group</text>"));
+    }
+
+    #[test]
+    fn cells_are_drawn_under_the_disks_and_the_size_is_the_documents() {
+        let mut chart = DiskChart::new(
+            "field",
+            Axis::linear("x (m)", 0.0, 1.0),
+            Axis::linear("y (m)", 0.0, 0.5),
+            vec![Disk {
+                x: 0.5,
+                y: 0.25,
+                radius: 0.05,
+                value: 0.0,
+                outlined: false,
+            }],
+            Axis::linear("Φ", 0.0, 1.0),
+            400.0,
+        );
+        chart.cells.push(CellRect {
+            x0: 0.0,
+            y0: 0.0,
+            x1: 0.5,
+            y1: 0.25,
+            value: 1.0,
+        });
+        let svg = chart.to_svg();
+        // The lower-left quarter: x 90–290 px, y 140–240 px (the frame's top at 40 px, 200 px high).
+        let cell =
+            "<rect x=\"90.00\" y=\"140.00\" width=\"200.00\" height=\"100.00\" fill=\"#fde725\" stroke=\"#fde725\"";
+        assert!(svg.contains(cell), "{svg}");
+        assert!(svg.find(cell).unwrap() < svg.find("<circle").unwrap());
+        let (w, h) = chart.size();
+        assert!(svg.starts_with(&format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\""
+        )));
     }
 
     #[test]

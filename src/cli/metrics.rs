@@ -2,7 +2,8 @@
 //! plume, cavity, granular vortices) from a recorded run's files alone; for the output
 //! directory of `mush pair`, both variants' metrics and the delay of each between them; for
 //! that of `mush ensemble`, every metric's spread over the realizations and each delay's
-//! tests.
+//! tests; with `--against OTHER …`, which scene keys move the ensemble's delays by more than
+//! the realization scatter. Runs and pairs also get the paper's Figs. 3, 6 and 7.
 
 use std::path::PathBuf;
 
@@ -10,7 +11,9 @@ use mush_analysis::bed_metrics::{BedParams, Events};
 use mush_analysis::ensemble_members::is_ensemble;
 use mush_analysis::ensemble_metrics::{ensemble_metrics, EnsembleMetrics};
 use mush_analysis::ensemble_stats::{display_unit, spread_text, verdict};
+use mush_analysis::paper_figures::{FigureOptions, PAPER_SNAPSHOT_TIMES};
 use mush_analysis::run_metrics::{default_out_dir, is_pair, metrics, pair_metrics, MetricsOptions};
+use mush_analysis::sensitivity::{sensitivity, summary_lines};
 
 use super::CliResult;
 
@@ -40,6 +43,24 @@ pub struct Args {
     /// Side of the cells the crystals' velocity is binned in for the vortices (mean diameters).
     #[arg(long, default_value_t = 2.0)]
     pub vortex_cell: f64,
+    /// Times of the snapshots of Fig. 3 (s), each shown at the nearest analysed step (a time
+    /// past the run's end at its last).
+    #[arg(long, value_delimiter = ',', default_values_t = PAPER_SNAPSHOT_TIMES)]
+    pub snapshot_times: Vec<f64>,
+    /// Time of the Φ maps of Fig. 7 (s; runs with a melt grid).
+    #[arg(long, default_value_t = 9.8)]
+    pub phi_time: f64,
+    /// Time of the mid-depth slice of Fig. 6 (s; 3D runs).
+    #[arg(long, default_value_t = 22.0)]
+    pub slice_time: f64,
+    /// Thickness of Fig. 6's slice along the depth (mean diameters).
+    #[arg(long, default_value_t = 2.0)]
+    pub slice_thickness: f64,
+    /// Sensitivity: an ensemble differing from DIR (an ensemble) in its scene; reports which
+    /// delays the keys that differ move by more than the realization scatter (repeatable;
+    /// default output <DIR>-sensitivity).
+    #[arg(long, value_name = "ENSEMBLE")]
+    pub against: Vec<PathBuf>,
 }
 
 fn time(t: Option<f64>) -> String {
@@ -86,10 +107,11 @@ pub fn main(args: Args) -> CliResult {
         args.column_width > 0.0,
         args.onset_depth > 0.0,
         args.vortex_cell > 0.0,
+        args.slice_thickness > 0.0,
     ];
     if positive.contains(&false) || args.every == 0 || args.min_cluster == 0 {
         return Err(
-            "--column-width, --onset-depth and --vortex-cell must be > 0, --link-gap ≥ 0, --every and --min-cluster ≥ 1"
+            "--column-width, --onset-depth, --vortex-cell and --slice-thickness must be > 0, --link-gap ≥ 0, --every and --min-cluster ≥ 1"
                 .into(),
         );
     }
@@ -102,7 +124,37 @@ pub fn main(args: Args) -> CliResult {
             vortex_cell: args.vortex_cell,
         },
         every: args.every,
+        figures: FigureOptions {
+            snapshot_times: args.snapshot_times.clone(),
+            phi_time: args.phi_time,
+            slice_time: args.slice_time,
+            slice_thickness: args.slice_thickness,
+        },
     };
+    if !args.against.is_empty() {
+        if !is_ensemble(&args.dir) {
+            return Err(format!(
+                "--against compares ensembles: {} is not one (no members.json)",
+                args.dir.display()
+            ));
+        }
+        let name = args
+            .dir
+            .file_name()
+            .map_or("ensemble".into(), |n| n.to_string_lossy().into_owned());
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| args.dir.with_file_name(format!("{name}-sensitivity")));
+        let others: Vec<&std::path::Path> = args.against.iter().map(PathBuf::as_path).collect();
+        let s = sensitivity(&args.dir, &others, &out, &options).map_err(|e| e.to_string())?;
+        println!("base {} ({} members): {} over {:?}", s.base, s.members, s.key, s.values);
+        for line in summary_lines(&s) {
+            println!("{line}");
+        }
+        println!("wrote {} (open index.html)", out.display());
+        return Ok(());
+    }
     let out = args.out.clone().unwrap_or_else(|| default_out_dir(&args.dir));
     if is_ensemble(&args.dir) {
         let e = ensemble_metrics(&args.dir, &out, &options).map_err(|e| e.to_string())?;
