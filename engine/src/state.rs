@@ -106,31 +106,30 @@ impl ContactHistory {
     /// The springs section of the canonical bytes: the non-zero pair
     /// springs, then the non-zero wall springs, each list after its count.
     fn spring_sections(&self) -> [Sparse; 2] {
-        let pairs = sparse(&self.pair_spring, PAIR_ENTRY, |k, spring, out| {
-            if !nonzero(spring) {
-                return 0;
-            }
-            // One entry written whole: i, j, then the spring.
-            let mut entry = [0u8; PAIR_ENTRY];
-            entry[..4].copy_from_slice(&self.pairs[k][0].to_le_bytes());
-            entry[4..8].copy_from_slice(&self.pairs[k][1].to_le_bytes());
-            entry[8..].copy_from_slice(bytemuck::cast_slice(spring.as_slice()));
-            out.extend_from_slice(&entry);
-            1
+        let pairs = sparse(&self.pair_spring, PAIR_ENTRY, |first, springs, out| {
+            live_pair_entries(&self.pairs[first..first + springs.len()], springs, out)
         });
         // Few particles touch a wall: no room is set aside for them.
-        let walls = sparse(&self.wall_spring, 0, |i, springs, out| {
-            if !springs.iter().any(nonzero) {
-                return 0;
-            }
+        let walls = sparse(&self.wall_spring, 0, |first, chunk, out| {
             let mut n = 0;
-            for (w, spring) in springs.iter().enumerate().filter(|(_, s)| nonzero(s)) {
-                let mut entry = [0u8; WALL_ENTRY];
-                entry[..4].copy_from_slice(&(i as u32).to_le_bytes());
-                entry[4] = w as u8;
-                entry[5..].copy_from_slice(bytemuck::cast_slice(spring.as_slice()));
-                out.extend_from_slice(&entry);
-                n += 1;
+            for (k, springs) in chunk.iter().enumerate() {
+                // All six slots tested at once, without a branch per slot;
+                // this branch is almost never taken.
+                let bits = springs
+                    .iter()
+                    .fold(0, |acc, s| acc | s.x.to_bits() | s.y.to_bits() | s.z.to_bits());
+                if bits << 1 == 0 {
+                    continue;
+                }
+                let i = (first + k) as u32;
+                for (w, spring) in springs.iter().enumerate().filter(|(_, s)| nonzero(s)) {
+                    let mut entry = [0u8; WALL_ENTRY];
+                    entry[..4].copy_from_slice(&i.to_le_bytes());
+                    entry[4] = w as u8;
+                    entry[5..].copy_from_slice(bytemuck::cast_slice(spring.as_slice()));
+                    out.extend_from_slice(&entry);
+                    n += 1;
+                }
             }
             n
         });
@@ -140,22 +139,26 @@ impl ContactHistory {
     /// The films section of the canonical bytes after its tag: the non-zero
     /// pair approach overlaps, then the non-zero wall ones, each after its count.
     fn film_sections(&self) -> [Sparse; 2] {
-        let pairs = sparse(&self.pair_approach, 0, |k, &a, out| {
-            if a == 0.0 {
-                return 0;
-            }
-            out.extend_from_slice(&self.pairs[k][0].to_le_bytes());
-            out.extend_from_slice(&self.pairs[k][1].to_le_bytes());
-            out.extend_from_slice(&a.to_le_bytes());
-            1
-        });
-        let walls = sparse(&self.wall_approach, 0, |i, approach, out| {
+        let pairs = sparse(&self.pair_approach, 0, |first, chunk, out| {
             let mut n = 0;
-            for (w, &a) in approach.iter().enumerate().filter(|(_, &a)| a != 0.0) {
-                out.extend_from_slice(&(i as u32).to_le_bytes());
-                out.push(w as u8);
+            for (k, &a) in chunk.iter().enumerate().filter(|(_, &a)| a != 0.0) {
+                let [i, j] = self.pairs[first + k];
+                out.extend_from_slice(&i.to_le_bytes());
+                out.extend_from_slice(&j.to_le_bytes());
                 out.extend_from_slice(&a.to_le_bytes());
                 n += 1;
+            }
+            n
+        });
+        let walls = sparse(&self.wall_approach, 0, |first, chunk, out| {
+            let mut n = 0;
+            for (k, approach) in chunk.iter().enumerate() {
+                for (w, &a) in approach.iter().enumerate().filter(|(_, &a)| a != 0.0) {
+                    out.extend_from_slice(&((first + k) as u32).to_le_bytes());
+                    out.push(w as u8);
+                    out.extend_from_slice(&a.to_le_bytes());
+                    n += 1;
+                }
             }
             n
         });
@@ -248,13 +251,14 @@ impl Sparse {
     }
 }
 
-/// The entries `entry(index, item, out)` writes (returning how many), over
-/// fixed chunks of `items` in parallel: the same bytes for any thread count.
-/// Each chunk's buffer starts with room for `bytes_per_item` per item.
+/// The entries `entries(first_index, chunk, out)` writes (returning how
+/// many) for fixed chunks of `items`, in parallel: the same bytes for any
+/// thread count. Each chunk's buffer starts with room for `bytes_per_item`
+/// per item.
 fn sparse<T: Sync>(
     items: &[T],
     bytes_per_item: usize,
-    entry: impl Fn(usize, &T, &mut Vec<u8>) -> u64 + Sync,
+    entries: impl Fn(usize, &[T], &mut Vec<u8>) -> u64 + Sync,
 ) -> Sparse {
     use rayon::prelude::*;
     let parts: Vec<(u64, Vec<u8>)> = items
@@ -262,11 +266,7 @@ fn sparse<T: Sync>(
         .enumerate()
         .map(|(c, chunk)| {
             let mut out = Vec::with_capacity(chunk.len() * bytes_per_item);
-            let n = chunk
-                .iter()
-                .enumerate()
-                .map(|(k, item)| entry(c * GATHER_CHUNK + k, item, &mut out))
-                .sum();
+            let n = entries(c * GATHER_CHUNK, chunk, &mut out);
             (n, out)
         })
         .collect();
@@ -274,6 +274,34 @@ fn sparse<T: Sync>(
         count: parts.iter().map(|p| p.0).sum::<u64>().to_le_bytes(),
         parts: parts.into_iter().map(|p| p.1).filter(|p| !p.is_empty()).collect(),
     }
+}
+
+/// Candidate pairs per block of [`live_pair_entries`].
+const ENTRY_BLOCK: usize = 64;
+
+/// Append the entries (i, j, spring) of the candidate pairs whose spring is
+/// not zero; returns how many. Every candidate's entry is written into the
+/// next free slot of a block on the stack and the slot is kept only when
+/// the spring is live, so the loop does not branch on liveness: in a bed,
+/// which candidates touch follows no pattern a branch predictor can learn,
+/// and a mispredicted branch per candidate cost more than the hash of the
+/// entry. Each block's kept entries are appended at once.
+fn live_pair_entries(pairs: &[[u32; 2]], springs: &[Vec3], out: &mut Vec<u8>) -> u64 {
+    let mut block = [[0u8; PAIR_ENTRY]; ENTRY_BLOCK];
+    let mut live = 0;
+    for (pairs, springs) in pairs.chunks(ENTRY_BLOCK).zip(springs.chunks(ENTRY_BLOCK)) {
+        let mut kept = 0;
+        for (pair, spring) in pairs.iter().zip(springs) {
+            let entry = &mut block[kept];
+            entry[..4].copy_from_slice(&pair[0].to_le_bytes());
+            entry[4..8].copy_from_slice(&pair[1].to_le_bytes());
+            entry[8..].copy_from_slice(bytemuck::cast_slice(spring.as_slice()));
+            kept += usize::from(nonzero(spring));
+        }
+        out.extend_from_slice(block[..kept].as_flattened());
+        live += kept as u64;
+    }
+    live
 }
 
 /// The canonical byte layout is little-endian; on a big-endian machine the

@@ -15,6 +15,11 @@ use blake3::hazmat::{left_subtree_len, merge_subtrees_non_root, merge_subtrees_r
 /// for blake3's widest SIMD (16 chunks at a time) to run at full width.
 const LEAF_BYTES: u64 = 64 * blake3::CHUNK_LEN as u64;
 
+thread_local! {
+    /// A leaf's bytes when they span more than one piece.
+    static LEAF_SCRATCH: std::cell::RefCell<Vec<u8>> = std::cell::RefCell::new(Vec::with_capacity(LEAF_BYTES as usize));
+}
+
 /// The concatenation of `pieces`, read by offset.
 struct Pieces<'a> {
     pieces: &'a [&'a [u8]],
@@ -42,8 +47,8 @@ impl<'a> Pieces<'a> {
             .map_or(0, |s| s + self.pieces.last().map_or(0, |p| p.len() as u64))
     }
 
-    /// Feed bytes `[from, from + len)` to `hasher`, piece by piece.
-    fn feed(&self, hasher: &mut blake3::Hasher, from: u64, len: u64) {
+    /// Hand bytes `[from, from + len)` to `sink`, piece by piece.
+    fn feed(&self, sink: &mut impl FnMut(&[u8]), from: u64, len: u64) {
         let end = from + len;
         // The last piece starting at or before `from`.
         let first = self.starts.partition_point(|&s| s <= from).saturating_sub(1);
@@ -54,18 +59,40 @@ impl<'a> Pieces<'a> {
             let lo = from.saturating_sub(start) as usize;
             let hi = ((end - start) as usize).min(piece.len());
             if lo < hi {
-                hasher.update(&piece[lo..hi]);
+                sink(&piece[lo..hi]);
             }
         }
+    }
+
+    /// Bytes `[from, from + len)` as one slice: borrowed when one piece
+    /// holds them all, else copied into `scratch`.
+    fn contiguous<'s>(&'s self, from: u64, len: u64, scratch: &'s mut Vec<u8>) -> &'s [u8] {
+        let k = self.starts.partition_point(|&s| s <= from).saturating_sub(1);
+        if let Some(piece) = self.pieces.get(k) {
+            let lo = (from - self.starts[k]) as usize;
+            if lo + len as usize <= piece.len() {
+                return &piece[lo..lo + len as usize];
+            }
+        }
+        scratch.clear();
+        self.feed(&mut |bytes: &[u8]| scratch.extend_from_slice(bytes), from, len);
+        scratch
     }
 
     /// The chaining value of the subtree `[offset, offset + len)` (not the root).
     fn subtree(&self, offset: u64, len: u64) -> ChainingValue {
         if len <= LEAF_BYTES {
-            let mut hasher = blake3::Hasher::new();
-            hasher.set_input_offset(offset);
-            self.feed(&mut hasher, offset, len);
-            return hasher.finalize_non_root();
+            // One `update` of the whole leaf: blake3 then hashes it at its
+            // full SIMD width. Fed piece by piece, each piece boundary
+            // would cut it into ever smaller subtrees hashed a few chunks
+            // at a time.
+            return LEAF_SCRATCH.with(|scratch| {
+                let mut scratch = scratch.borrow_mut();
+                let mut hasher = blake3::Hasher::new();
+                hasher.set_input_offset(offset);
+                hasher.update(self.contiguous(offset, len, &mut scratch));
+                hasher.finalize_non_root()
+            });
         }
         let left = left_subtree_len(len);
         let (l, r) = rayon::join(
@@ -82,7 +109,13 @@ pub(crate) fn hash_pieces(pieces: &[&[u8]]) -> blake3::Hash {
     let len = all.len();
     if len <= LEAF_BYTES {
         let mut hasher = blake3::Hasher::new();
-        all.feed(&mut hasher, 0, len);
+        all.feed(
+            &mut |bytes: &[u8]| {
+                hasher.update(bytes);
+            },
+            0,
+            len,
+        );
         return hasher.finalize();
     }
     let left = left_subtree_len(len);
