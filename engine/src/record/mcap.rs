@@ -263,17 +263,19 @@ pub fn encode_frame(step: u64, time: f64, columns: &[Column]) -> Vec<u8> {
         out.extend_from_slice(&(c.name.len() as u16).to_le_bytes());
         out.extend_from_slice(c.name.as_bytes());
         match &c.values {
+            // Little-endian values copied whole (the target is little-endian,
+            // `state.rs`).
             Values::U16(v) => {
                 out.push(DTYPE_U16);
-                v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+                out.extend_from_slice(bytemuck::cast_slice(v));
             }
             Values::U32(v) => {
                 out.push(DTYPE_U32);
-                v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+                out.extend_from_slice(bytemuck::cast_slice(v));
             }
             Values::F64(v) => {
                 out.push(DTYPE_F64);
-                v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+                out.extend_from_slice(bytemuck::cast_slice(v));
             }
             Values::Missing => unreachable!("filtered above"),
         }

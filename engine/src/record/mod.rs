@@ -288,7 +288,7 @@ impl Recorder {
             self.table
                 .as_mut()
                 .expect("just opened")
-                .append(step, r.state.time, &columns)?;
+                .append(step, r.state.time, columns)?;
         }
         if let Some(fields) = &r.fluid {
             let cells = fluid::cell_columns(fields);
@@ -300,7 +300,7 @@ impl Recorder {
             self.fluid_table
                 .as_mut()
                 .expect("just opened")
-                .append(step, r.state.time, &cells)?;
+                .append(step, r.state.time, cells)?;
         }
         Ok(())
     }

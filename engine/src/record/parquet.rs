@@ -27,6 +27,9 @@ const ROW_GROUP_ROWS: usize = 1 << 20;
 pub struct SegmentTable {
     writer: ArrowWriter<File>,
     schema: Arc<Schema>,
+    /// A column of nulls as long as the last step's rows, shared by every
+    /// missing column (arrays are immutable, so one serves them all).
+    nulls: Option<ArrayRef>,
     partial: PathBuf,
     path: PathBuf,
 }
@@ -82,13 +85,15 @@ impl SegmentTable {
         Ok(SegmentTable {
             writer,
             schema,
+            nulls: None,
             partial,
             path: path.to_path_buf(),
         })
     }
 
-    /// Append the rows of one recorded step.
-    pub fn append(&mut self, step: u64, time: f64, columns: &[Column]) -> Result<(), RecordError> {
+    /// Append the rows of one recorded step; the columns' values become
+    /// the table's arrays without a copy.
+    pub fn append(&mut self, step: u64, time: f64, columns: Vec<Column>) -> Result<(), RecordError> {
         let fail = |e: &dyn std::fmt::Display| RecordError::write(&self.path, e);
         let n = columns.iter().find_map(|c| match &c.values {
             Values::U16(v) => Some(v.len()),
@@ -100,16 +105,19 @@ impl SegmentTable {
         if columns.len() + 2 != self.schema.fields().len() {
             return Err(fail(&"the table's columns changed within a run"));
         }
+        if self.nulls.as_ref().is_some_and(|a| a.len() != n) {
+            self.nulls = None;
+        }
         let mut arrays: Vec<ArrayRef> = vec![
             Arc::new(UInt64Array::from(vec![step; n])),
             Arc::new(Float64Array::from(vec![time; n])),
         ];
         for c in columns {
-            let array: ArrayRef = match &c.values {
-                Values::U16(v) => Arc::new(UInt16Array::from(v.clone())),
-                Values::U32(v) => Arc::new(UInt32Array::from(v.clone())),
-                Values::F64(v) => Arc::new(Float64Array::from(v.clone())),
-                Values::Missing => Arc::new(Float64Array::new_null(n)),
+            let array: ArrayRef = match c.values {
+                Values::U16(v) => Arc::new(UInt16Array::from(v)),
+                Values::U32(v) => Arc::new(UInt32Array::from(v)),
+                Values::F64(v) => Arc::new(Float64Array::from(v)),
+                Values::Missing => Arc::clone(self.nulls.get_or_insert_with(|| Arc::new(Float64Array::new_null(n)))),
             };
             arrays.push(array);
         }
