@@ -28,6 +28,7 @@ pub mod scene_melt;
 pub mod state;
 pub mod validate;
 
+mod bodies;
 mod counters;
 mod gap_extremes;
 mod integrate;
@@ -36,6 +37,7 @@ mod neighbors;
 mod packing;
 mod params;
 mod prepare;
+mod select;
 mod simulation;
 mod step;
 mod tree_hash;

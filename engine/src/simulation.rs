@@ -66,6 +66,8 @@ pub struct Simulation {
     pub(crate) neighbors: NeighborList,
     pub(crate) forces: ForceBreakdown,
     pub(crate) pair_force: Vec<PairForce>,
+    /// The particles packed for the pair loop (`bodies.rs`), refilled every step.
+    pub(crate) bodies: Vec<crate::bodies::Body>,
     /// The pair and wall contacts of the last step and their smallest gap
     /// (largest overlap), as its contact stage counted them; `None` before
     /// the first step.
@@ -160,6 +162,7 @@ impl Simulation {
             derived,
             forces,
             pair_force: Vec::new(),
+            bodies: Vec::new(),
             contacts_touching: None,
             pool: Arc::new(pool),
             times: StageTimes::default(),

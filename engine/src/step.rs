@@ -15,7 +15,9 @@ use rayon::prelude::*;
 
 use crate::counters::timed;
 use crate::forces::contact::{spring_dashpot, spring_dashpot_damped, ContactGeometry};
+use crate::bodies::Body;
 use crate::gap_extremes::GapExtremes;
+use crate::select::Mask;
 use crate::neighbors::separation;
 use crate::params::Params;
 use crate::simulation::{SimError, Simulation};
@@ -79,7 +81,13 @@ impl Simulation {
         let melt = &mut self.melt;
         if self.coupling.is_none() && melt.fluid.is_none() && melt.lubrication.is_none() {
             self.contacts_touching = Some(timed(&mut times.contact, || {
-                pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
+                pair_contacts(
+                    params,
+                    &state.particles,
+                    &mut state.contacts,
+                    &mut self.pair_force,
+                    &mut self.bodies,
+                );
                 gather_and_integrate(
                     params,
                     &mut state.particles,
@@ -97,7 +105,13 @@ impl Simulation {
         }
 
         self.contacts_touching = Some(timed(&mut times.contact, || {
-            pair_contacts(params, &state.particles, &mut state.contacts, &mut self.pair_force);
+            pair_contacts(
+                    params,
+                    &state.particles,
+                    &mut state.contacts,
+                    &mut self.pair_force,
+                    &mut self.bodies,
+                );
             gather_contacts(
                 params,
                 &state.particles,
@@ -288,21 +302,44 @@ fn particle_bonds(
     bonds
 }
 
-/// Surface velocity of i relative to j at their contact point.
-#[inline]
-fn contact_velocity(p: &ParticleState, i: usize, j: usize, normal: &Vec3) -> Vec3 {
-    let (ri, rj) = (p.radius[i], p.radius[j]);
-    p.velocity[i] - p.velocity[j] + (ri * p.angular_velocity[i] + rj * p.angular_velocity[j]).cross(normal)
-}
-
 /// Pairs per parallel task. A pair's arithmetic does not depend on the
 /// split, so neither do the bits.
 const PAIR_CHUNK: usize = 1024;
 /// Particles per parallel task of the gather.
 const PARTICLE_CHUNK: usize = 512;
 
+/// Candidate pairs per block of the two-pass pair loop (its list of touching
+/// pairs stays in L1).
+const PAIR_BLOCK: usize = 128;
+
+/// A touching candidate of a block: its place in the block, its separation
+/// x_j − x_i and the length of it, and its spring as the step found it.
+#[derive(Debug, Clone, Copy, Default)]
+struct Touching {
+    at: usize,
+    d: Vec3,
+    distance: f64,
+    spring: Vec3,
+}
+
 /// Spring–dashpot for every candidate pair, each into its own slot.
-fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHistory, out: &mut Vec<PairForce>) {
+///
+/// Block by block in two passes: every candidate's gap (its slot's `gap`),
+/// listing the touching ones with their springs and zeroing every spring,
+/// without a branch on contact — a bed's touching and non-touching
+/// candidates alternate at random, which no branch predictor can follow —
+/// then the spring–dashpot for the listed ones, which puts their springs
+/// back. The slot of a pair that does not touch holds only its gap: readers
+/// of the rest of a slot test `PairForce::active` first.
+fn pair_contacts(
+    params: &Params,
+    p: &ParticleState,
+    contacts: &mut ContactHistory,
+    out: &mut Vec<PairForce>,
+    bodies: &mut Vec<Body>,
+) {
+    crate::bodies::pack(p, &params.mass, bodies);
+    let bodies = &bodies[..];
     out.resize(contacts.pairs.len(), PairForce::default());
     let dt = params.dt;
     let law = &params.particle_law;
@@ -315,47 +352,60 @@ fn pair_contacts(params: &Params, p: &ParticleState, contacts: &mut ContactHisto
             // computes them once per task.
             let mut masses = (f64::NAN, f64::NAN);
             let (mut reduced_mass, mut eta_n) = (0.0, 0.0);
-            for ((slot, spring), pair) in slots.iter_mut().zip(springs.iter_mut()).zip(pairs) {
-                let (i, j) = (pair[0] as usize, pair[1] as usize);
-                let d = if periodic {
-                    separation(params, &p.position[i], &p.position[j])
-                } else {
-                    p.position[j] - p.position[i]
-                };
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let distance = d.norm();
-                let gap = distance - ri - rj;
-                if gap >= 0.0 {
-                    *spring = Vec3::zeros();
-                    *slot = PairForce {
-                        gap,
-                        ..Default::default()
+            let mut touching = [Touching::default(); PAIR_BLOCK];
+            let blocks = slots
+                .chunks_mut(PAIR_BLOCK)
+                .zip(springs.chunks_mut(PAIR_BLOCK))
+                .zip(pairs.chunks(PAIR_BLOCK));
+            for ((slots, springs), pairs) in blocks {
+                let mut n = 0;
+                for (at, ((slot, spring), pair)) in slots.iter_mut().zip(springs.iter_mut()).zip(pairs).enumerate() {
+                    let (bi, bj) = (&bodies[pair[0] as usize], &bodies[pair[1] as usize]);
+                    let d = if periodic {
+                        separation(params, &bi.x, &bj.x)
+                    } else {
+                        bj.x - bi.x
                     };
-                    continue;
+                    let distance = d.norm();
+                    let gap = distance - bi.r - bj.r;
+                    slot.gap = gap;
+                    // n ≤ at < PAIR_BLOCK (a power of two): the mask only spares a bounds check.
+                    touching[n & (PAIR_BLOCK - 1)] = Touching {
+                        at,
+                        d,
+                        distance,
+                        spring: *spring,
+                    };
+                    *spring = Vec3::zeros();
+                    n += !(gap >= 0.0) as usize;
                 }
-                let normal = d / distance;
-                let (mi, mj) = (params.mass[i], params.mass[j]);
-                if (mi, mj) != masses {
-                    masses = (mi, mj);
-                    reduced_mass = mi * mj / (mi + mj);
-                    eta_n = law.normal_damping(reduced_mass);
-                }
-                let g = ContactGeometry {
-                    overlap: -gap,
-                    normal,
-                    relative_velocity: contact_velocity(p, i, j, &normal),
-                    reduced_mass,
-                };
-                let f = spring_dashpot_damped(law, &g, eta_n, spring, dt);
-                let lever_i = ri * normal;
-                let lever_j = rj * normal;
-                *slot = PairForce {
-                    force_on_i: f.normal + f.tangential,
-                    torque_on_i: lever_i.cross(&f.tangential),
+                for t in &touching[..n] {
+                    let pair = pairs[t.at];
+                    let (bi, bj) = (&bodies[pair[0] as usize], &bodies[pair[1] as usize]);
+                    let normal = t.d / t.distance;
+                    if (bi.m, bj.m) != masses {
+                        masses = (bi.m, bj.m);
+                        reduced_mass = bi.m * bj.m / (bi.m + bj.m);
+                        eta_n = law.normal_damping(reduced_mass);
+                    }
+                    let slot = &mut slots[t.at];
+                    let g = ContactGeometry {
+                        overlap: -slot.gap,
+                        normal,
+                        // Surface velocity of i relative to j at the contact point.
+                        relative_velocity: bi.v - bj.v + (bi.r * bi.w + bj.r * bj.w).cross(&normal),
+                        reduced_mass,
+                    };
+                    let mut spring = t.spring;
+                    let f = spring_dashpot_damped(law, &g, eta_n, &mut spring, dt);
+                    springs[t.at] = spring;
+                    let lever_i = bi.r * normal;
+                    let lever_j = bj.r * normal;
+                    slot.force_on_i = f.normal + f.tangential;
+                    slot.torque_on_i = lever_i.cross(&f.tangential);
                     // j feels −F_t at −R_j n: (−R_j n) × (−F_t) = R_j n × F_t.
-                    torque_on_j: lever_j.cross(&f.tangential),
-                    gap,
-                };
+                    slot.torque_on_j = lever_j.cross(&f.tangential);
+                }
             }
         });
 }
@@ -387,7 +437,7 @@ struct Own<'a> {
 /// below it, then its own row), then its walls; and the contacts it counts
 /// (its own row's touching pairs, so each pair once, and its touching walls)
 /// with their smallest gap.
-#[inline]
+#[inline(always)]
 fn particle_contacts(
     params: &Params,
     neighbors: &crate::neighbors::NeighborList,
@@ -398,33 +448,49 @@ fn particle_contacts(
     let mut fk = Vec3::zeros();
     let mut tk = Vec3::zeros();
     let (lower, row) = neighbors.split_incident(own.k);
+    // A pair that does not touch adds the identity of each sum (select.rs):
+    // the same bits as skipping it, without a branch on contact.
     for &index in lower {
         let pf = &pairs[index as usize];
-        if pf.active() {
-            fk -= pf.force_on_i;
-            tk += pf.torque_on_j;
-        }
+        let on = Mask::of(pf.active());
+        fk -= on.term_of_difference(&pf.force_on_i);
+        tk += on.term_of_sum(&pf.torque_on_j);
     }
     for pf in &pairs[row] {
-        if pf.active() {
-            touching = touching.with(pf.gap, true);
-            fk += pf.force_on_i;
-            tk += pf.torque_on_i;
+        let active = pf.active();
+        let on = Mask::of(active);
+        touching = touching.with(on.pick(pf.gap, f64::INFINITY), active);
+        fk += on.term_of_sum(&pf.force_on_i);
+        tk += on.term_of_sum(&pf.torque_on_i);
+    }
+    let r = own.r;
+    // Lo face, then hi face, per axis (the slot order).
+    let mut gaps = [0.0; WALL_SLOTS];
+    for axis in 0..3 {
+        gaps[2 * axis] = own.x[axis] - params.lo[axis] - r;
+        gaps[2 * axis + 1] = params.hi[axis] - own.x[axis] - r;
+    }
+    let mut near_wall = false;
+    for slot in 0..WALL_SLOTS {
+        near_wall |= params.wall_active[slot] & !(gaps[slot] >= 0.0);
+    }
+    if !near_wall {
+        // The common case: no wall touches, every active wall's spring is zero.
+        for slot in 0..WALL_SLOTS {
+            if params.wall_active[slot] {
+                own.springs[slot] = Vec3::zeros();
+            }
         }
+        return (fk, tk, touching);
     }
     let law = &params.wall_law;
-    let r = own.r;
     for axis in 0..3 {
         for side in 0..2 {
             let slot = 2 * axis + side;
             if !params.wall_active[slot] {
                 continue;
             }
-            let gap = if side == 0 {
-                own.x[axis] - params.lo[axis] - r
-            } else {
-                params.hi[axis] - own.x[axis] - r
-            };
+            let gap = gaps[slot];
             if gap >= 0.0 {
                 own.springs[slot] = Vec3::zeros();
                 continue;
