@@ -31,7 +31,7 @@ impl<'a> Kick<'a> {
     }
 
     /// Advance particle `k` under `force` and `torque`.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&self, k: usize, x: &mut Vec3, v: &mut Vec3, w: &mut Vec3, force: Vec3, torque: Vec3) {
         let params = self.params;
         let dt = self.dt;

@@ -37,7 +37,6 @@ mod neighbors;
 mod packing;
 mod params;
 mod prepare;
-mod select;
 mod simulation;
 mod step;
 mod tree_hash;

@@ -17,24 +17,49 @@ use crate::counters::timed;
 use crate::forces::contact::{spring_dashpot, spring_dashpot_damped, ContactGeometry};
 use crate::bodies::Body;
 use crate::gap_extremes::GapExtremes;
-use crate::select::Mask;
 use crate::neighbors::separation;
 use crate::params::Params;
 use crate::simulation::{SimError, Simulation};
 use crate::state::{ContactHistory, ParticleState, Vec3, WALL_SLOTS};
 
 /// One pair's contribution, computed once and gathered by both particles.
-#[derive(Debug, Clone, Copy, Default)]
+///
+/// A pair that does not touch holds its gap and, in every vector, −0: the
+/// identity of `+` (x + (−0) = x for every x, ±0 included), so the gather
+/// adds every pair without a branch and gets the bits of skipping the ones
+/// that do not touch.
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct PairForce {
-    /// Force on i (j gets the opposite), N.
+    /// Force on i, N.
     pub force_on_i: Vec3,
     pub torque_on_i: Vec3,
+    /// Force on j: −force_on_i (x − f and x + (−f) are the same bits).
+    pub force_on_j: Vec3,
     pub torque_on_j: Vec3,
     /// Surface gap h = |x_j − x_i| − R_i − R_j (negative: overlap), m.
     pub gap: f64,
 }
 
+impl Default for PairForce {
+    fn default() -> Self {
+        PairForce::apart(f64::INFINITY)
+    }
+}
+
 impl PairForce {
+    /// A pair at `gap` that does not touch.
+    #[inline(always)]
+    pub fn apart(gap: f64) -> PairForce {
+        let identity = Vec3::repeat(-0.0);
+        PairForce {
+            force_on_i: identity,
+            torque_on_i: identity,
+            force_on_j: identity,
+            torque_on_j: identity,
+            gap,
+        }
+    }
+
     /// False when no force acts (the gap is not negative): the pair is
     /// skipped in the gather, so candidates that do not touch leave no
     /// trace in the sums.
@@ -81,14 +106,14 @@ impl Simulation {
         let melt = &mut self.melt;
         if self.coupling.is_none() && melt.fluid.is_none() && melt.lubrication.is_none() {
             self.contacts_touching = Some(timed(&mut times.contact, || {
-                pair_contacts(
+                let pairs = pair_contacts(
                     params,
                     &state.particles,
                     &mut state.contacts,
                     &mut self.pair_force,
                     &mut self.bodies,
                 );
-                gather_and_integrate(
+                let walls = gather_and_integrate(
                     params,
                     &mut state.particles,
                     &mut state.contacts.wall_spring,
@@ -96,7 +121,8 @@ impl Simulation {
                     &self.pair_force,
                     &mut self.forces,
                     self.damping_rate,
-                )
+                );
+                pairs.merge(walls)
             }));
             state.step += 1;
             state.time = state.step as f64 * params.dt;
@@ -105,14 +131,14 @@ impl Simulation {
         }
 
         self.contacts_touching = Some(timed(&mut times.contact, || {
-            pair_contacts(
-                    params,
-                    &state.particles,
-                    &mut state.contacts,
-                    &mut self.pair_force,
-                    &mut self.bodies,
-                );
-            gather_contacts(
+            let pairs = pair_contacts(
+                params,
+                &state.particles,
+                &mut state.contacts,
+                &mut self.pair_force,
+                &mut self.bodies,
+            );
+            let walls = gather_contacts(
                 params,
                 &state.particles,
                 &mut state.contacts.wall_spring,
@@ -120,7 +146,8 @@ impl Simulation {
                 &self.pair_force,
                 &mut self.forces.contact,
                 &mut self.forces.torque,
-            )
+            );
+            pairs.merge(walls)
         }));
 
         timed(&mut times.body_forces, || {
@@ -329,15 +356,14 @@ struct Touching {
 /// without a branch on contact — a bed's touching and non-touching
 /// candidates alternate at random, which no branch predictor can follow —
 /// then the spring–dashpot for the listed ones, which puts their springs
-/// back. The slot of a pair that does not touch holds only its gap: readers
-/// of the rest of a slot test `PairForce::active` first.
+/// back. Returns the pairs in contact and their smallest gap.
 fn pair_contacts(
     params: &Params,
     p: &ParticleState,
     contacts: &mut ContactHistory,
     out: &mut Vec<PairForce>,
     bodies: &mut Vec<Body>,
-) {
+) -> GapExtremes {
     crate::bodies::pack(p, &params.mass, bodies);
     let bodies = &bodies[..];
     out.resize(contacts.pairs.len(), PairForce::default());
@@ -347,7 +373,8 @@ fn pair_contacts(
     out.par_chunks_mut(PAIR_CHUNK)
         .zip(contacts.pair_spring.par_chunks_mut(PAIR_CHUNK))
         .zip(contacts.pairs.par_chunks(PAIR_CHUNK))
-        .for_each(|((slots, springs), pairs)| {
+        .map(|((slots, springs), pairs)| {
+            let mut in_contact = GapExtremes::NONE;
             // m* and η_n of the last two masses seen: a bed of one species
             // computes them once per task.
             let mut masses = (f64::NAN, f64::NAN);
@@ -368,7 +395,7 @@ fn pair_contacts(
                     };
                     let distance = d.norm();
                     let gap = distance - bi.r - bj.r;
-                    slot.gap = gap;
+                    *slot = PairForce::apart(gap);
                     // n ≤ at < PAIR_BLOCK (a power of two): the mask only spares a bounds check.
                     touching[n & (PAIR_BLOCK - 1)] = Touching {
                         at,
@@ -389,6 +416,7 @@ fn pair_contacts(
                         eta_n = law.normal_damping(reduced_mass);
                     }
                     let slot = &mut slots[t.at];
+                    in_contact = in_contact.with(slot.gap, true);
                     let g = ContactGeometry {
                         overlap: -slot.gap,
                         normal,
@@ -402,12 +430,15 @@ fn pair_contacts(
                     let lever_i = bi.r * normal;
                     let lever_j = bj.r * normal;
                     slot.force_on_i = f.normal + f.tangential;
+                    slot.force_on_j = -slot.force_on_i;
                     slot.torque_on_i = lever_i.cross(&f.tangential);
                     // j feels −F_t at −R_j n: (−R_j n) × (−F_t) = R_j n × F_t.
                     slot.torque_on_j = lever_j.cross(&f.tangential);
                 }
             }
-        });
+            in_contact
+        })
+        .reduce(|| GapExtremes::NONE, GapExtremes::merge)
 }
 
 /// The walls as (slot, outward normal from the particle to the wall, gap).
@@ -434,9 +465,8 @@ struct Own<'a> {
 }
 
 /// Particle k's contact force and torque: its pairs in partner order (those
-/// below it, then its own row), then its walls; and the contacts it counts
-/// (its own row's touching pairs, so each pair once, and its touching walls)
-/// with their smallest gap.
+/// below it, then its own row), then its walls; and its touching walls with
+/// their smallest gap (the pairs are counted by the pair loop).
 #[inline(always)]
 fn particle_contacts(
     params: &Params,
@@ -448,20 +478,15 @@ fn particle_contacts(
     let mut fk = Vec3::zeros();
     let mut tk = Vec3::zeros();
     let (lower, row) = neighbors.split_incident(own.k);
-    // A pair that does not touch adds the identity of each sum (select.rs):
-    // the same bits as skipping it, without a branch on contact.
+    // A pair that does not touch adds −0, the identity (`PairForce`).
     for &index in lower {
         let pf = &pairs[index as usize];
-        let on = Mask::of(pf.active());
-        fk -= on.term_of_difference(&pf.force_on_i);
-        tk += on.term_of_sum(&pf.torque_on_j);
+        fk += pf.force_on_j;
+        tk += pf.torque_on_j;
     }
     for pf in &pairs[row] {
-        let active = pf.active();
-        let on = Mask::of(active);
-        touching = touching.with(on.pick(pf.gap, f64::INFINITY), active);
-        fk += on.term_of_sum(&pf.force_on_i);
-        tk += on.term_of_sum(&pf.torque_on_i);
+        fk += pf.force_on_i;
+        tk += pf.torque_on_i;
     }
     let r = own.r;
     // Lo face, then hi face, per axis (the slot order).
@@ -515,8 +540,7 @@ fn particle_contacts(
 }
 
 /// Sum, per particle, its pair forces in partner order, then its walls;
-/// returns the pair and wall contacts and their smallest gap (each pair
-/// counted once, by its first particle).
+/// returns the wall contacts and their smallest gap.
 #[allow(clippy::too_many_arguments)]
 fn gather_contacts(
     params: &Params,
