@@ -24,17 +24,16 @@ use crate::state::{ContactHistory, ParticleState, Vec3, WALL_SLOTS};
 
 /// One pair's contribution, computed once and gathered by both particles.
 ///
-/// A pair that does not touch holds its gap and, in every vector, −0: the
-/// identity of `+` (x + (−0) = x for every x, ±0 included), so the gather
-/// adds every pair without a branch and gets the bits of skipping the ones
-/// that do not touch.
+/// A pair that does not touch holds its gap and zero vectors, which the
+/// gather adds and subtracts like any pair, without a branch: that gives the
+/// bits of skipping it. In round-to-nearest, x + y and x − y are −0 only
+/// when x is −0 (an exact zero x + (−x) is +0), so a particle's sums, which
+/// start at +0, never hold −0; and for any x ≠ −0, x + (±0) = x − (±0) = x.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PairForce {
-    /// Force on i, N.
+    /// Force on i (j gets the opposite), N.
     pub force_on_i: Vec3,
     pub torque_on_i: Vec3,
-    /// Force on j: −force_on_i (x − f and x + (−f) are the same bits).
-    pub force_on_j: Vec3,
     pub torque_on_j: Vec3,
     /// Surface gap h = |x_j − x_i| − R_i − R_j (negative: overlap), m.
     pub gap: f64,
@@ -50,12 +49,10 @@ impl PairForce {
     /// A pair at `gap` that does not touch.
     #[inline(always)]
     pub fn apart(gap: f64) -> PairForce {
-        let identity = Vec3::repeat(-0.0);
         PairForce {
-            force_on_i: identity,
-            torque_on_i: identity,
-            force_on_j: identity,
-            torque_on_j: identity,
+            force_on_i: Vec3::zeros(),
+            torque_on_i: Vec3::zeros(),
+            torque_on_j: Vec3::zeros(),
             gap,
         }
     }
@@ -430,7 +427,6 @@ fn pair_contacts(
                     let lever_i = bi.r * normal;
                     let lever_j = bj.r * normal;
                     slot.force_on_i = f.normal + f.tangential;
-                    slot.force_on_j = -slot.force_on_i;
                     slot.torque_on_i = lever_i.cross(&f.tangential);
                     // j feels −F_t at −R_j n: (−R_j n) × (−F_t) = R_j n × F_t.
                     slot.torque_on_j = lever_j.cross(&f.tangential);
@@ -478,10 +474,11 @@ fn particle_contacts(
     let mut fk = Vec3::zeros();
     let mut tk = Vec3::zeros();
     let (lower, row) = neighbors.split_incident(own.k);
-    // A pair that does not touch adds −0, the identity (`PairForce`).
+    // A pair that does not touch adds zeros, which leave the sums as they
+    // were (`PairForce`).
     for &index in lower {
         let pf = &pairs[index as usize];
-        fk += pf.force_on_j;
+        fk -= pf.force_on_i;
         tk += pf.torque_on_j;
     }
     for pf in &pairs[row] {
