@@ -28,6 +28,7 @@ pub mod scene_melt;
 pub mod state;
 pub mod validate;
 
+mod bodies;
 mod counters;
 mod gap_extremes;
 mod integrate;
