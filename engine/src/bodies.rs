@@ -66,7 +66,12 @@ mod tests {
         let mut p = ParticleState::default();
         for k in 0..5000 {
             let f = k as f64;
-            p.push(0, 1e-3 + f * 1e-7, Vec3::new(f, 2.0 * f, 3.0 * f), Vec3::new(-f, 0.5, f * f));
+            p.push(
+                0,
+                1e-3 + f * 1e-7,
+                Vec3::new(f, 2.0 * f, 3.0 * f),
+                Vec3::new(-f, 0.5, f * f),
+            );
             p.angular_velocity[k] = Vec3::new(1.0, f, -f);
         }
         let mass: Vec<f64> = (0..5000).map(|k| 1.0 + k as f64).collect();
@@ -76,7 +81,13 @@ mod tests {
         for (k, b) in out.iter().enumerate() {
             assert_eq!(
                 (b.x, b.r, b.v, b.w, b.m),
-                (p.position[k], p.radius[k], p.velocity[k], p.angular_velocity[k], mass[k])
+                (
+                    p.position[k],
+                    p.radius[k],
+                    p.velocity[k],
+                    p.angular_velocity[k],
+                    mass[k]
+                )
             );
         }
     }

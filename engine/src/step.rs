@@ -13,9 +13,9 @@
 
 use rayon::prelude::*;
 
+use crate::bodies::Body;
 use crate::counters::timed;
 use crate::forces::contact::{spring_dashpot, spring_dashpot_damped, ContactGeometry};
-use crate::bodies::Body;
 use crate::gap_extremes::GapExtremes;
 use crate::neighbors::separation;
 use crate::params::Params;

@@ -489,7 +489,16 @@ pub(crate) fn conjugate_gradient(
         cg.x_w[k] = w;
     }
     work.forces(p, &cg.x_v, &cg.x_w, &mut cg.fp_v, &mut cg.fp_w);
-    combine(params, m_eff, &cg.x_v, &cg.x_w, &cg.fp_v, &cg.fp_w, &mut cg.a_v, &mut cg.a_w);
+    combine(
+        params,
+        m_eff,
+        &cg.x_v,
+        &cg.x_w,
+        &cg.fp_v,
+        &cg.fp_w,
+        &mut cg.a_v,
+        &mut cg.a_w,
+    );
     axpy(1.0, &cg.fp_v, &cg.fp_w, &mut cg.f_v, &mut cg.f_w);
     axpy(-1.0, &cg.a_v, &cg.a_w, &mut cg.r_v, &mut cg.r_w);
     precondition(

@@ -135,7 +135,10 @@ fn stiff_bed_overrides(base: &Scene, kn: f64) -> Vec<String> {
     let mut o = vec![format!("contact.kn={kn:e}")];
     if let Some(p) = &base.initial.prepare {
         let more = (kn / base.contact.kn).sqrt();
-        o.push(format!("initial.prepare.max_steps={}", (p.max_steps as f64 * more).ceil() as u64));
+        o.push(format!(
+            "initial.prepare.max_steps={}",
+            (p.max_steps as f64 * more).ceil() as u64
+        ));
     }
     o
 }
@@ -178,7 +181,11 @@ fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
                     }
                     let s = scene(text, &origin, &o)?;
                     let schedule = every.map_or("derived".to_string(), |k| k.to_string());
-                    let kn = if stiff { format!(", k_n = {:.3e} N/m", s.contact.kn) } else { String::new() };
+                    let kn = if stiff {
+                        format!(", k_n = {:.3e} N/m", s.contact.kn)
+                    } else {
+                        String::new()
+                    };
                     let ratio = held_drag(&s).map_or(0.0, |h| h.overlap_over_d / 0.01);
                     cases.push(Case {
                         at: format!("{name}, {kernel}, η = {eta:e} Pa s{kn}, fluid every {schedule}"),
@@ -247,7 +254,10 @@ fn each_on_its_own_core<T: Sync, R: Send>(items: &[T], run: impl Fn(&T) -> R + S
                 })
             })
             .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("a validation run panicked")).collect()
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a validation run panicked"))
+            .collect()
     });
     done.sort_by_key(|(k, _)| *k);
     done.into_iter().map(|(_, r)| r).collect()
