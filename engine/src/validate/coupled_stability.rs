@@ -129,18 +129,15 @@ fn holding_stiffness(text: &str, origin: &str, eta: f64) -> Result<Option<f64>, 
     }))
 }
 
-/// The overrides that prepare a bed at contact stiffness `kn`: the settling
-/// takes as many more steps as dt ∝ 1/√k_n shrinks.
-fn stiff_bed_overrides(base: &Scene, kn: f64) -> Vec<String> {
-    let mut o = vec![format!("contact.kn={kn:e}")];
-    if let Some(p) = &base.initial.prepare {
-        let more = (kn / base.contact.kn).sqrt();
-        o.push(format!(
-            "initial.prepare.max_steps={}",
-            (p.max_steps as f64 * more).ceil() as u64
-        ));
-    }
-    o
+/// The preparation of a bed at contact stiffness `kn` takes as many more
+/// steps as dt ∝ 1/√k_n shrinks: its step cap, raised to match.
+fn longer_preparation(base: &Scene, kn: f64) -> Option<String> {
+    let p = base.initial.prepare.as_ref()?;
+    let more = (kn / base.contact.kn).sqrt();
+    Some(format!(
+        "initial.prepare.max_steps={}",
+        (p.max_steps as f64 * more).ceil() as u64
+    ))
 }
 
 fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
@@ -149,23 +146,22 @@ fn checks_over(span: Option<f64>, stiff: bool) -> Result<Vec<Check>, String> {
     for (name, text) in CASES {
         let origin = format!("cases/{name}.toml");
         let base = scene(text, &origin, &[])?;
-        let shipped_bed = if stiff {
-            None
-        } else {
-            beds.push(Simulation::prepare_bed(&base).map_err(|e| e.to_string())?.0);
-            Some(beds.len() - 1)
+        let mut prepare = |s: &Scene| -> Result<usize, String> {
+            beds.push(Simulation::prepare_bed(s).map_err(|e| e.to_string())?.0);
+            Ok(beds.len() - 1)
         };
+        let shipped_bed = if stiff { None } else { Some(prepare(&base)?) };
         for eta in VISCOSITIES {
-            let (contact, bed) = match (stiff, shipped_bed) {
-                (false, Some(bed)) => (Vec::new(), bed),
-                _ => {
+            let (contact, bed) = match shipped_bed {
+                Some(bed) => (Vec::new(), bed),
+                None => {
                     let Some(kn) = holding_stiffness(text, &origin, eta)? else {
                         continue;
                     };
-                    let o = stiff_bed_overrides(&base, kn);
-                    let s = scene(text, &origin, &o)?;
-                    beds.push(Simulation::prepare_bed(&s).map_err(|e| e.to_string())?.0);
-                    (o[..1].to_vec(), beds.len() - 1)
+                    let contact = vec![format!("contact.kn={kn:e}")];
+                    let mut o = contact.clone();
+                    o.extend(longer_preparation(&base, kn));
+                    (contact, prepare(&scene(text, &origin, &o)?)?)
                 }
             };
             for kernel in KERNELS {
